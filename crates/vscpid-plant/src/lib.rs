@@ -1,0 +1,19 @@
+//! # vscpid-plant
+//!
+//! Plant models of a valve-controlled asymmetrical (differential) hydraulic cylinder, behind one
+//! [`Plant`] trait that the simulator and the controllers share:
+//!
+//! * [`PaperModel`]: the third-order model of eq. (1)–(4) of the paper, states `(y, y', y'')`,
+//!   with `Kq` and `Kc` from eq. (2) evaluated at the current `pL` and `xv`, and the retraction
+//!   (`xv < 0`) coefficients derived from eq. (1) (see `docs/model.md`);
+//! * [`TwoChamberModel`]: the "truth" plant, states `(y, y', p1, p2, xv, xv')`.
+//!
+//! Parameters are plain `*Spec` structs in SI units (unit in each field name) that only become
+//! usable through a validating `try_new`, which returns a [`ParamError`] naming the field, the
+//! value and the allowed range.
+
+mod error;
+mod plant;
+
+pub use error::ParamError;
+pub use plant::{Plant, PlantInput, PlantOutputs};

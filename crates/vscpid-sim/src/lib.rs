@@ -1,0 +1,1 @@
+//! Sampled-data simulator for vscpid.

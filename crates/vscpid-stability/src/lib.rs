@@ -1,0 +1,1 @@
+//! Theorem 1 of the paper as a tool (see the crate README / docs/controllers.md).
