@@ -1,9 +1,59 @@
 //! # vscpid-ode
 //!
-//! Allocation-free integrators over fixed-size states `[f64; N]`.
+//! Allocation-free integrators over fixed-size states `[f64; N]`, generic over `N`:
+//!
+//! * [`rk4_step`] / [`integrate_rk4`]: classic fixed-step RK4; [`integrate_rk4`] splits an
+//!   interval into equal substeps whose boundaries are computed as `t0 + k·(t1 − t0)/n` (never by
+//!   accumulating `h`), so the last substep lands exactly on `t1` and a simulator that restarts it
+//!   every sample period never drifts off its sample instants;
+//! * [`integrate_dopri5`]: adaptive Dormand–Prince 5(4) with FSAL, the standard weighted RMS
+//!   error norm (`rtol`, `atol`), a PI step-size controller and an exact landing on `t1`,
+//!   configured by a validated [`Dopri5Config`] and returning [`Dopri5Stats`].
+//!
+//! Both check the state after every (accepted) step and return a typed [`OdeError`] that says
+//! where they stopped.
+//!
+//! ## Why not an existing crate
+//! The integrators are about 300 lines and the simulator calls them once per controller sample
+//! (10⁵ times for a 1 s run at 10 µs), so they must allocate nothing and land on the sample
+//! instant. `ode_solvers` (the common choice) stores every step in `Vec` results inside the
+//! solver (`x_out`/`y_out`, plus dense-output buffers) and its fixed-step `Rk4` loop runs
+//! `ceil((t_end − t)/h)` steps of length `h`, so its clock can pass `t_end`; its `Dopri5::new` takes
+//! a long positional argument list. The fixed-size generic `[f64; N]` state here also keeps the
+//! plants' `derivatives` signature unchanged.
+//!
+//! ## Example
+//! ```
+//! use vscpid_ode::{integrate_rk4, OdeSystem};
+//! struct Decay;
+//! impl OdeSystem<1> for Decay {
+//!     fn rhs(&self, _t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {
+//!         dx[0] = -x[0];
+//!     }
+//! }
+//! let mut x = [1.0];
+//! integrate_rk4(&Decay, 0.0, 1.0, 100, &mut x).unwrap();
+//! assert!((x[0] - (-1.0f64).exp()).abs() < 1e-9);
+//! ```
+
+mod dopri5;
+mod error;
+mod rk4;
+
+pub use dopri5::{
+    integrate_dopri5, Dopri5Config, Dopri5Stats, MAX_FACTOR, MIN_FACTOR, PI_BETA, SAFETY,
+};
+pub use error::OdeError;
+pub use rk4::{integrate_rk4, rk4_step};
 
 /// A system `x' = f(t, x)` with `N` states.
 pub trait OdeSystem<const N: usize> {
     /// Writes `f(t, x)` into `dx`.
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+}
+
+impl<T: OdeSystem<N> + ?Sized, const N: usize> OdeSystem<N> for &T {
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        (**self).rhs(t, x, dx);
+    }
 }
