@@ -16,11 +16,12 @@
 //! ## Why not an existing crate
 //! The integrators are about 300 lines and the simulator calls them once per controller sample
 //! (10⁵ times for a 1 s run at 10 µs), so they must allocate nothing and land on the sample
-//! instant. `ode_solvers` (the common choice) stores every step in `Vec` results inside the
-//! solver (`x_out`/`y_out`, plus dense-output buffers) and its fixed-step `Rk4` loop runs
-//! `ceil((t_end − t)/h)` steps of length `h`, so its clock can pass `t_end`; its `Dopri5::new` takes
-//! a long positional argument list. The fixed-size generic `[f64; N]` state here also keeps the
-//! plants' `derivatives` signature unchanged.
+//! instant. `ode_solvers`, the common choice, does neither (checked in its `src/rk4.rs`): its
+//! `Rk4::integrate` runs `ceil((x_end − x)/step_size)` full steps, accumulating `x += step_size`,
+//! so whenever the interval is not a whole number of steps the clock passes `x_end`; every step
+//! clones the state and pushes `(x, y)` into a `Vec` of results held inside the solver; and its
+//! constructors take long positional argument lists. The fixed-size `[f64; N]` state here also
+//! keeps the plants' `derivatives` signature unchanged and needs no `nalgebra`.
 //!
 //! ## Example
 //! ```
