@@ -15,15 +15,43 @@
 //!   the nominal model (3).
 //!
 //! Configuration is apart from state: each law has a validated, immutable `*Config` built with
-//! `try_new`, and a small mutable state. Every update takes the sample period `dt` explicitly and
+//! `try_new` (errors: [`ConfigError`]), and a small mutable state; `set_config` swaps gains
+//! between samples (bumpless for the PID). Every update takes the sample period `dt` explicitly and
 //! returns a [`ControlOutput`] with the term breakdown.
+//!
+//! **Units.** `u` is in *controller output units* ("units": whatever the actuator command is,
+//! e.g. mm or m of spool travel); position errors are in m. So `Kp` is in units/m, `Kd` in
+//! units/(m/s), `Ki` in units/(m·s), `λ1` in 1/s², `λ2` in 1/s, `h` in units, and the sliding
+//! surface `s` in m/s².
+//!
+//! **Robustness.** A non-finite signal yields [`ControlOutput::safe`] with
+//! [`Fault::NonFiniteInput`], a `dt` that is not finite and positive yields [`Fault::InvalidDt`];
+//! in both cases the law's state is left unchanged. Finite inputs, however huge, give a finite
+//! output within the limits: every intermediate product and sum saturates at `MAX/16`.
 #![no_std]
 
+mod error;
+mod limits;
+mod num;
+mod pid;
 mod real;
 mod signals;
+mod smc;
+mod surface;
+mod switching;
+mod vscpid;
+mod vspid;
 
+pub use error::ConfigError;
+pub use limits::OutputLimits;
+pub use pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidGains};
 pub use real::Real;
 pub use signals::{ControlOutput, Fault, TrackingSignals};
+pub use smc::{Direction, NominalModel, Rho, Smc, SmcConfig, SmcGains};
+pub use surface::sliding_surface;
+pub use switching::Switching;
+pub use vscpid::{Vscpid, VscpidConfig, VscpidGains};
+pub use vspid::{Vspid, VspidConfig, VspidGains};
 
 /// A control law: one update per controller sample.
 ///

@@ -23,6 +23,8 @@ pub trait Real:
     const ZERO: Self;
     /// 1.
     const ONE: Self;
+    /// The largest finite value.
+    const MAX: Self;
     /// Converts from `f64` (rounding for `f32`).
     fn from_f64(v: f64) -> Self;
     /// Converts to `f64`.
@@ -31,6 +33,9 @@ pub trait Real:
     fn abs(self) -> Self;
     /// Hyperbolic tangent.
     fn tanh(self) -> Self;
+    /// Exponential `e^self` (used by the exact discretisation of the derivative filter and of the
+    /// back-calculation tracking loop).
+    fn exp(self) -> Self;
     /// `true` unless NaN or infinite.
     fn is_finite(self) -> bool;
     /// The smaller of two values (NaN-free inputs assumed).
@@ -64,6 +69,7 @@ pub trait Real:
 impl Real for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MAX: Self = f64::MAX;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -81,6 +87,10 @@ impl Real for f64 {
         libm::tanh(self)
     }
     #[inline]
+    fn exp(self) -> Self {
+        libm::exp(self)
+    }
+    #[inline]
     fn is_finite(self) -> bool {
         f64::is_finite(self)
     }
@@ -89,6 +99,7 @@ impl Real for f64 {
 impl Real for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MAX: Self = f32::MAX;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v as f32
@@ -104,6 +115,10 @@ impl Real for f32 {
     #[inline]
     fn tanh(self) -> Self {
         libm::tanhf(self)
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        libm::expf(self)
     }
     #[inline]
     fn is_finite(self) -> bool {

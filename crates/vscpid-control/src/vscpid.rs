@@ -1,0 +1,241 @@
+//! Variable structure compensation PID (VSCPID), the paper's law, eq. (8):
+//!
+//! `u = -(Kp*e1 + Kd*e1') - h*switch(s)`, with `s = λ1*e1 + λ2*e2 + e3` (eq. (5)),
+//!
+//! where `switch = sign` in the paper (see [`Switching`] for continuous options) and
+//! `e1' = e2`, the measured or estimated velocity error. The tuned PD part replaces the
+//! model-based equivalent control of classic SMC (eq. (7)); the switching part compensates the
+//! bounded disturbance and model error (Theorem 1, eq. (10)). Paper gains: eq. (24)
+//! `Kp = 1000`, `Kd = 80`; eq. (25) `λ1 = 200`, `λ2 = 1`, `h = 2`.
+//!
+//! Output breakdown: `pd_term = -(Kp*e1 + Kd*e2)`, `switching_term = -h*switch(s)`, `s`.
+//! The law is static (no state): [`Vscpid::set_config`] simply swaps the gains.
+
+use crate::error::{non_negative, positive, ConfigError};
+use crate::num::{add, dt_ok, errors, mul};
+use crate::surface::sliding_surface;
+use crate::{ControlLaw, ControlOutput, Fault, OutputLimits, Real, Switching, TrackingSignals};
+
+/// VSCPID gains (u in controller output units, "units", e.g. mm of spool).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VscpidGains<T> {
+    /// Proportional gain `Kp` (units/m), finite and `>= 0`.
+    pub kp: T,
+    /// Derivative gain `Kd` (units/(m/s)), finite and `>= 0`.
+    pub kd: T,
+    /// Surface weight `λ1` (1/s²), finite and `> 0`.
+    pub lambda1: T,
+    /// Surface weight `λ2` (1/s), finite and `> 0`.
+    pub lambda2: T,
+    /// Switching gain `h` (units), finite and `>= 0`.
+    pub h: T,
+}
+
+/// A validated, immutable VSCPID configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VscpidConfig<T> {
+    gains: VscpidGains<T>,
+    switching: Switching<T>,
+    limits: OutputLimits<T>,
+}
+
+impl<T: Real> VscpidConfig<T> {
+    /// Validates and builds a configuration.
+    ///
+    /// # Errors
+    /// `"gains.kp"`, `"gains.kd"`, `"gains.h"`: finite and `>= 0`; `"gains.lambda1"`,
+    /// `"gains.lambda2"`: finite and `> 0`; the switching width as in [`Switching::validate`].
+    pub fn try_new(
+        gains: VscpidGains<T>,
+        switching: Switching<T>,
+        limits: OutputLimits<T>,
+    ) -> Result<Self, ConfigError> {
+        non_negative(gains.kp, "gains.kp")?;
+        non_negative(gains.kd, "gains.kd")?;
+        positive(gains.lambda1, "gains.lambda1")?;
+        positive(gains.lambda2, "gains.lambda2")?;
+        non_negative(gains.h, "gains.h")?;
+        switching.validate()?;
+        Ok(Self {
+            gains,
+            switching,
+            limits,
+        })
+    }
+    /// The gains.
+    pub fn gains(&self) -> VscpidGains<T> {
+        self.gains
+    }
+    /// The switching function.
+    pub fn switching(&self) -> Switching<T> {
+        self.switching
+    }
+    /// The output limits.
+    pub fn limits(&self) -> OutputLimits<T> {
+        self.limits
+    }
+}
+
+/// The VSCPID law of eq. (8).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vscpid<T> {
+    config: VscpidConfig<T>,
+}
+
+impl<T: Real> Vscpid<T> {
+    /// A VSCPID law.
+    pub fn new(config: VscpidConfig<T>) -> Self {
+        Self { config }
+    }
+    /// The active configuration.
+    pub fn config(&self) -> &VscpidConfig<T> {
+        &self.config
+    }
+    /// Swaps the configuration (the law has no state, so nothing else changes).
+    pub fn set_config(&mut self, config: VscpidConfig<T>) {
+        self.config = config;
+    }
+}
+
+impl<T: Real> ControlLaw<T> for Vscpid<T> {
+    fn update(&mut self, signals: &TrackingSignals<T>, dt: T) -> ControlOutput<T> {
+        if !signals.is_finite() {
+            return ControlOutput::safe(Fault::NonFiniteInput);
+        }
+        if !dt_ok(dt) {
+            return ControlOutput::safe(Fault::InvalidDt);
+        }
+        let g = self.config.gains;
+        let (e1, e2, e3) = errors(signals);
+        let s = sliding_surface(g.lambda1, g.lambda2, e1, e2, e3);
+        let pd_term = -add(mul(g.kp, e1), mul(g.kd, e2));
+        let switching_term = -mul(g.h, self.config.switching.eval(s));
+        let v = add(pd_term, switching_term);
+        let limits = self.config.limits;
+        ControlOutput {
+            u: limits.clamp(v),
+            pd_term,
+            integral_term: T::ZERO,
+            switching_term,
+            equivalent_term: T::ZERO,
+            s,
+            saturated: limits.is_saturating(v),
+            fault: Fault::None,
+        }
+    }
+
+    fn reset(&mut self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    fn sig(e1: f64, e2: f64, e3: f64) -> TrackingSignals<f64> {
+        TrackingSignals {
+            reference_position: 1.0,
+            reference_velocity: 0.5,
+            reference_acceleration: -0.25,
+            reference_jerk: 3.0,
+            position: 1.0 + e1,
+            velocity: 0.5 + e2,
+            acceleration: -0.25 + e3,
+        }
+    }
+
+    fn gains() -> VscpidGains<f64> {
+        VscpidGains {
+            kp: 2.0,
+            kd: 4.0,
+            lambda1: 200.0,
+            lambda2: 1.0,
+            h: 3.0,
+        }
+    }
+
+    fn law(sw: Switching<f64>, lo: f64, hi: f64) -> Vscpid<f64> {
+        let lim = OutputLimits::try_new(lo, hi).unwrap();
+        Vscpid::new(VscpidConfig::try_new(gains(), sw, lim).unwrap())
+    }
+
+    #[test]
+    fn hand_worked_eq8() {
+        // e1 = 0.5, e2 = -0.25, e3 = 0: s = 200*0.5 - 0.25 = 99.75 > 0.
+        // pd = -(2*0.5 + 4*(-0.25)) = -(1 - 1) = 0; switching = -3*sign(s) = -3; u = -3.
+        let mut c = law(Switching::Sign, -10.0, 10.0);
+        let out = c.update(&sig(0.5, -0.25, 0.0), 0.001);
+        assert_eq!(out.s, 99.75);
+        assert_eq!(out.pd_term, 0.0);
+        assert_eq!(out.switching_term, -3.0);
+        assert_eq!(out.u, -3.0);
+        assert_eq!((out.integral_term, out.equivalent_term), (0.0, 0.0));
+        assert!(!out.saturated);
+        // Mirror: e1 = -0.5, e2 = 0.25 -> s < 0, u = +3.
+        assert_eq!(c.update(&sig(-0.5, 0.25, 0.0), 0.001).u, 3.0);
+    }
+
+    #[test]
+    fn pd_sign_convention() {
+        // e1 = 0.5 (position above the reference), e2 = 0: pd = -kp*e1 = -1.
+        let mut c = law(Switching::Sign, -10.0, 10.0);
+        let out = c.update(&sig(0.5, 0.0, 0.0), 0.001);
+        assert_eq!(out.pd_term, -1.0);
+        assert_eq!(out.u, -4.0);
+    }
+
+    #[test]
+    fn boundary_layer_and_saturation() {
+        // s = 200*0.001 + 0 + 0 = 0.2; saturation layer 0.4 -> switch = 0.5; h*0.5 = 1.5.
+        // pd = -0.002; v = -1.502; limits [-1, 5] -> u = -1, saturated.
+        let mut c = law(Switching::saturation(0.4).unwrap(), -1.0, 5.0);
+        let out = c.update(&sig(0.001, 0.0, 0.0), 0.001);
+        assert!((out.switching_term + 1.5).abs() < 1e-12);
+        assert!((out.pd_term + 0.002).abs() < 1e-15);
+        assert_eq!(out.u, -1.0);
+        assert!(out.saturated);
+    }
+
+    #[test]
+    fn non_finite_input_is_safe() {
+        let mut c = law(Switching::Sign, -10.0, 10.0);
+        let mut s = sig(0.1, 0.0, 0.0);
+        s.reference_jerk = f64::INFINITY;
+        assert_eq!(
+            c.update(&s, 0.001),
+            ControlOutput::safe(Fault::NonFiniteInput)
+        );
+        assert_eq!(
+            c.update(&sig(0.1, 0.0, 0.0), -0.001),
+            ControlOutput::safe(Fault::InvalidDt)
+        );
+    }
+
+    #[test]
+    fn constructor_errors_name_fields() {
+        let lim = OutputLimits::try_new(-1.0, 1.0).unwrap();
+        let g = gains();
+        let sw = Switching::Sign;
+        let check = |g: VscpidGains<f64>, sw: Switching<f64>, field: &str, range: &str| {
+            let t = VscpidConfig::try_new(g, sw, lim).unwrap_err().to_string();
+            assert!(t.contains(field) && t.contains(range), "{t}");
+        };
+        check(VscpidGains { kp: -1.0, ..g }, sw, "gains.kp", ">= 0");
+        check(VscpidGains { kd: f64::NAN, ..g }, sw, "gains.kd", "finite");
+        check(
+            VscpidGains { lambda1: 0.0, ..g },
+            sw,
+            "gains.lambda1",
+            "> 0",
+        );
+        check(
+            VscpidGains { lambda2: -1.0, ..g },
+            sw,
+            "gains.lambda2",
+            "> 0",
+        );
+        check(VscpidGains { h: -2.0, ..g }, sw, "gains.h", ">= 0");
+        check(g, Switching::Tanh { width: 0.0 }, "switching.width", "> 0");
+    }
+}

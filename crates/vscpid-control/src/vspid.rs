@@ -1,0 +1,227 @@
+//! Variable structure PID (VSPID) of Jafarov et al. (the paper's ref. [17]), eq. (26):
+//!
+//! `u = -[h + Kp*|e1| + Kd*|e1'|] * switch(s)`, with `s = λ1*e1 + λ2*e2 + e3` (eq. (5)),
+//!
+//! `switch = sign` in the paper, `e1' = e2`. The whole law is variable-structure, so the output
+//! breakdown puts it in `switching_term` (`pd_term = 0`); `s` is reported. The law is static.
+
+use crate::error::{non_negative, positive, ConfigError};
+use crate::num::{add, dt_ok, errors, mul};
+use crate::surface::sliding_surface;
+use crate::{ControlLaw, ControlOutput, Fault, OutputLimits, Real, Switching, TrackingSignals};
+
+/// VSPID gains (u in controller output units, "units", e.g. mm of spool).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VspidGains<T> {
+    /// Gain on `|e1|`, `Kp` (units/m), finite and `>= 0`.
+    pub kp: T,
+    /// Gain on `|e1'|`, `Kd` (units/(m/s)), finite and `>= 0`.
+    pub kd: T,
+    /// Surface weight `λ1` (1/s²), finite and `> 0`.
+    pub lambda1: T,
+    /// Surface weight `λ2` (1/s), finite and `> 0`.
+    pub lambda2: T,
+    /// Constant switching gain `h` (units), finite and `>= 0`.
+    pub h: T,
+}
+
+/// A validated, immutable VSPID configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VspidConfig<T> {
+    gains: VspidGains<T>,
+    switching: Switching<T>,
+    limits: OutputLimits<T>,
+}
+
+impl<T: Real> VspidConfig<T> {
+    /// Validates and builds a configuration.
+    ///
+    /// # Errors
+    /// `"gains.kp"`, `"gains.kd"`, `"gains.h"`: finite and `>= 0`; `"gains.lambda1"`,
+    /// `"gains.lambda2"`: finite and `> 0`; the switching width as in [`Switching::validate`].
+    pub fn try_new(
+        gains: VspidGains<T>,
+        switching: Switching<T>,
+        limits: OutputLimits<T>,
+    ) -> Result<Self, ConfigError> {
+        non_negative(gains.kp, "gains.kp")?;
+        non_negative(gains.kd, "gains.kd")?;
+        positive(gains.lambda1, "gains.lambda1")?;
+        positive(gains.lambda2, "gains.lambda2")?;
+        non_negative(gains.h, "gains.h")?;
+        switching.validate()?;
+        Ok(Self {
+            gains,
+            switching,
+            limits,
+        })
+    }
+    /// The gains.
+    pub fn gains(&self) -> VspidGains<T> {
+        self.gains
+    }
+    /// The switching function.
+    pub fn switching(&self) -> Switching<T> {
+        self.switching
+    }
+    /// The output limits.
+    pub fn limits(&self) -> OutputLimits<T> {
+        self.limits
+    }
+}
+
+/// The VSPID law of eq. (26).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vspid<T> {
+    config: VspidConfig<T>,
+}
+
+impl<T: Real> Vspid<T> {
+    /// A VSPID law.
+    pub fn new(config: VspidConfig<T>) -> Self {
+        Self { config }
+    }
+    /// The active configuration.
+    pub fn config(&self) -> &VspidConfig<T> {
+        &self.config
+    }
+    /// Swaps the configuration (the law has no state).
+    pub fn set_config(&mut self, config: VspidConfig<T>) {
+        self.config = config;
+    }
+}
+
+impl<T: Real> ControlLaw<T> for Vspid<T> {
+    fn update(&mut self, signals: &TrackingSignals<T>, dt: T) -> ControlOutput<T> {
+        if !signals.is_finite() {
+            return ControlOutput::safe(Fault::NonFiniteInput);
+        }
+        if !dt_ok(dt) {
+            return ControlOutput::safe(Fault::InvalidDt);
+        }
+        let g = self.config.gains;
+        let (e1, e2, e3) = errors(signals);
+        let s = sliding_surface(g.lambda1, g.lambda2, e1, e2, e3);
+        let magnitude = add(g.h, add(mul(g.kp, e1.abs()), mul(g.kd, e2.abs())));
+        let switching_term = -mul(magnitude, self.config.switching.eval(s));
+        let limits = self.config.limits;
+        ControlOutput {
+            u: limits.clamp(switching_term),
+            pd_term: T::ZERO,
+            integral_term: T::ZERO,
+            switching_term,
+            equivalent_term: T::ZERO,
+            s,
+            saturated: limits.is_saturating(switching_term),
+            fault: Fault::None,
+        }
+    }
+
+    fn reset(&mut self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    fn sig(e1: f64, e2: f64, e3: f64) -> TrackingSignals<f64> {
+        TrackingSignals {
+            reference_position: 0.0,
+            reference_velocity: 0.0,
+            reference_acceleration: 0.0,
+            reference_jerk: 0.0,
+            position: e1,
+            velocity: e2,
+            acceleration: e3,
+        }
+    }
+
+    fn gains() -> VspidGains<f64> {
+        VspidGains {
+            kp: 2.0,
+            kd: 4.0,
+            lambda1: 10.0,
+            lambda2: 1.0,
+            h: 0.5,
+        }
+    }
+
+    fn law(lo: f64, hi: f64) -> Vspid<f64> {
+        let lim = OutputLimits::try_new(lo, hi).unwrap();
+        Vspid::new(VspidConfig::try_new(gains(), Switching::Sign, lim).unwrap())
+    }
+
+    #[test]
+    fn magnitude_eq26() {
+        // e1 = 0.5, e2 = -0.25, e3 = 0.5: s = 5 - 0.25 + 0.5 = 5.25 > 0.
+        // |.| = 0.5 + 2*0.5 + 4*0.25 = 2.5; u = -2.5.
+        let mut c = law(-10.0, 10.0);
+        let out = c.update(&sig(0.5, -0.25, 0.5), 0.01);
+        assert_eq!(out.s, 5.25);
+        assert_eq!(out.switching_term, -2.5);
+        assert_eq!(out.u, -2.5);
+        assert_eq!(out.pd_term, 0.0);
+        // s < 0: e1 = -0.5, e2 = 0.25, e3 = -0.5; same magnitude, opposite sign.
+        assert_eq!(c.update(&sig(-0.5, 0.25, -0.5), 0.01).u, 2.5);
+        // On the surface (s = 0): u = 0 with sign.
+        let out = c.update(&sig(0.1, -1.0, 0.0), 0.01);
+        assert_eq!((out.s, out.u), (0.0, 0.0));
+    }
+
+    #[test]
+    fn saturates() {
+        let mut c = law(-1.0, 2.0);
+        let out = c.update(&sig(0.5, -0.25, 0.5), 0.01);
+        assert_eq!((out.u, out.saturated), (-1.0, true));
+    }
+
+    #[test]
+    fn faults() {
+        let mut c = law(-1.0, 2.0);
+        assert_eq!(
+            c.update(&sig(f64::NAN, 0.0, 0.0), 0.01),
+            ControlOutput::safe(Fault::NonFiniteInput)
+        );
+        assert_eq!(
+            c.update(&sig(0.0, 0.0, 0.0), 0.0),
+            ControlOutput::safe(Fault::InvalidDt)
+        );
+    }
+
+    #[test]
+    fn constructor_errors_name_fields() {
+        let lim = OutputLimits::try_new(-1.0, 1.0).unwrap();
+        let g = gains();
+        let sw = Switching::Sign;
+        let check = |g: VspidGains<f64>, sw: Switching<f64>, field: &str, range: &str| {
+            let t = VspidConfig::try_new(g, sw, lim).unwrap_err().to_string();
+            assert!(t.contains(field) && t.contains(range), "{t}");
+        };
+        check(
+            VspidGains {
+                kp: f64::INFINITY,
+                ..g
+            },
+            sw,
+            "gains.kp",
+            "finite",
+        );
+        check(VspidGains { kd: -1.0, ..g }, sw, "gains.kd", ">= 0");
+        check(
+            VspidGains { lambda1: -3.0, ..g },
+            sw,
+            "gains.lambda1",
+            "> 0",
+        );
+        check(VspidGains { lambda2: 0.0, ..g }, sw, "gains.lambda2", "> 0");
+        check(VspidGains { h: f64::NAN, ..g }, sw, "gains.h", "finite");
+        check(
+            g,
+            Switching::Smooth { delta: -1.0 },
+            "switching.delta",
+            "> 0",
+        );
+    }
+}
