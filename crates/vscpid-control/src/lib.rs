@@ -47,7 +47,7 @@ pub use limits::OutputLimits;
 pub use pid::{AntiWindup, DerivativeMode, Pid, PidConfig, PidGains};
 pub use real::Real;
 pub use signals::{ControlOutput, Fault, TrackingSignals};
-pub use smc::{Direction, NominalModel, Rho, Smc, SmcConfig, SmcGains};
+pub use smc::{NominalModel, Rho, Smc, SmcConfig, SmcDirection, SmcGains};
 pub use surface::sliding_surface;
 pub use switching::Switching;
 pub use vscpid::{Vscpid, VscpidConfig, VscpidGains};

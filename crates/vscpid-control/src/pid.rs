@@ -357,6 +357,44 @@ mod tests {
     }
 
     #[test]
+    fn works_in_f32() {
+        // kp = 2, e1 = 0.5 -> pd = -1; ki = 1, dt = 0.5 -> step -0.25 would give v = -1.25 below
+        // min = -1.125, so conditional integration cuts I to min - pd = -0.125.
+        let c = PidConfig::try_new(
+            PidGains {
+                kp: 2.0_f32,
+                ki: 1.0,
+                kd: 0.0,
+            },
+            DerivativeMode::MeasuredRate,
+            OutputLimits::try_new(-1.125, 1.0).unwrap(),
+            AntiWindup::Conditional,
+        )
+        .unwrap();
+        let mut pid = Pid::new(c);
+        let s = TrackingSignals {
+            reference_position: 0.0_f32,
+            reference_velocity: 0.0,
+            reference_acceleration: 0.0,
+            reference_jerk: 0.0,
+            position: 0.5,
+            velocity: 0.0,
+            acceleration: 0.0,
+        };
+        let out = pid.update(&s, 0.5);
+        assert_eq!(
+            (out.pd_term, out.integral_term, out.u),
+            (-1.0, -0.125, -1.125)
+        );
+        // Further steps in the same direction are frozen at the limit.
+        let out = pid.update(&s, 0.5);
+        assert_eq!(
+            (out.integral_term, out.u, out.saturated),
+            (-0.125, -1.125, false)
+        );
+    }
+
+    #[test]
     fn integral_after_n_steps() {
         // ki = 4, e1 = 0.5, dt = 0.25: each step adds -4*0.5*0.25 = -0.5; after 8 steps -4.
         let mut pid = Pid::new(cfg(0.0, 4.0, 0.0, AntiWindup::None, wide()));

@@ -7,7 +7,7 @@
 //!
 //! and `u_r = -h*switch(s)` is the reaching (switching) part, `s = λ1*e1 + λ2*e2 + e3` (eq. (5)).
 //!
-//! **Direction.** The valve-controlled asymmetric cylinder has different model coefficients for
+//! **SmcDirection.** The valve-controlled asymmetric cylinder has different model coefficients for
 //! extension (`u > 0`) and retraction (`u < 0`), see (1)–(3). The law first computes a tentative
 //! `u` with the [`NominalModel::extension`] set; if that tentative `u` is `>= 0` it is used,
 //! otherwise `u` is recomputed with the [`NominalModel::retraction`] set and that result is used
@@ -59,7 +59,7 @@ pub struct SmcGains<T> {
 
 /// Which [`Rho`] set the last update used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Direction {
+pub enum SmcDirection {
     /// The extension set (tentative `u >= 0`).
     #[default]
     Extension,
@@ -149,7 +149,7 @@ impl<T: Real> SmcConfig<T> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Smc<T> {
     config: SmcConfig<T>,
-    direction: Direction,
+    direction: SmcDirection,
 }
 
 /// `u_eq` of eq. (7) for one model set.
@@ -175,7 +175,7 @@ impl<T: Real> Smc<T> {
     pub fn new(config: SmcConfig<T>) -> Self {
         Self {
             config,
-            direction: Direction::Extension,
+            direction: SmcDirection::Extension,
         }
     }
     /// The active configuration.
@@ -187,7 +187,7 @@ impl<T: Real> Smc<T> {
         self.config = config;
     }
     /// The model set chosen by the last successful update.
-    pub fn last_direction(&self) -> Direction {
+    pub fn last_direction(&self) -> SmcDirection {
         self.direction
     }
 }
@@ -206,10 +206,10 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
         let s = sliding_surface(g.lambda1, g.lambda2, e1, e2, e3);
         let switching_term = -mul(g.h, cfg.switching.eval(s));
         let mut equivalent_term = equivalent(&g, &cfg.model.extension, signals, e2, e3);
-        self.direction = Direction::Extension;
+        self.direction = SmcDirection::Extension;
         if add(equivalent_term, switching_term) < T::ZERO {
             equivalent_term = equivalent(&g, &cfg.model.retraction, signals, e2, e3);
-            self.direction = Direction::Retraction;
+            self.direction = SmcDirection::Retraction;
         }
         let v = add(equivalent_term, switching_term);
         ControlOutput {
@@ -225,7 +225,7 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
     }
 
     fn reset(&mut self) {
-        self.direction = Direction::Extension;
+        self.direction = SmcDirection::Extension;
     }
 }
 
@@ -285,7 +285,7 @@ mod tests {
         assert_eq!(out.equivalent_term, 1.0);
         assert_eq!(out.switching_term, -1.0);
         assert_eq!(out.u, 0.0);
-        assert_eq!(c.last_direction(), Direction::Extension);
+        assert_eq!(c.last_direction(), SmcDirection::Extension);
     }
 
     #[test]
@@ -312,7 +312,7 @@ mod tests {
             (out.equivalent_term, out.switching_term, out.u),
             (-5.0, 1.0, -4.0)
         );
-        assert_eq!(c.last_direction(), Direction::Retraction);
+        assert_eq!(c.last_direction(), SmcDirection::Retraction);
     }
 
     #[test]

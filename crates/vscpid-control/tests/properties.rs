@@ -201,6 +201,19 @@ fn check_output<T: Real>(
         prop_assert!(x.is_finite(), "{:?}", out);
     }
     prop_assert!(out.u >= lim.min() && out.u <= lim.max(), "{:?}", out);
+    // The breakdown adds up (exactly, when no intermediate saturation can have occurred).
+    let small = T::from_f64(1e30);
+    let terms = [
+        out.pd_term,
+        out.integral_term,
+        out.switching_term,
+        out.equivalent_term,
+    ];
+    if terms.iter().all(|t| t.abs() < small) {
+        let v = out.pd_term + out.integral_term + out.switching_term + out.equivalent_term;
+        prop_assert_eq!(out.u, lim.clamp(v));
+        prop_assert_eq!(out.saturated, lim.is_saturating(v));
+    }
     Ok(())
 }
 
