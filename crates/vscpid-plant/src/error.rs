@@ -40,10 +40,18 @@ pub enum ParamError {
 /// Checks `value` is finite and `> 0`.
 pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
     if !value.is_finite() {
-        return Err(ParamError::NonFinite { field, value, allowed: "> 0" });
+        return Err(ParamError::NonFinite {
+            field,
+            value,
+            allowed: "> 0",
+        });
     }
     if value <= 0.0 {
-        return Err(ParamError::OutOfRange { field, value, allowed: "> 0" });
+        return Err(ParamError::OutOfRange {
+            field,
+            value,
+            allowed: "> 0",
+        });
     }
     Ok(value)
 }
@@ -51,10 +59,50 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, ParamErro
 /// Checks `value` is finite and `>= 0`.
 pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<f64, ParamError> {
     if !value.is_finite() {
-        return Err(ParamError::NonFinite { field, value, allowed: ">= 0" });
+        return Err(ParamError::NonFinite {
+            field,
+            value,
+            allowed: ">= 0",
+        });
     }
     if value < 0.0 {
-        return Err(ParamError::OutOfRange { field, value, allowed: ">= 0" });
+        return Err(ParamError::OutOfRange {
+            field,
+            value,
+            allowed: ">= 0",
+        });
+    }
+    Ok(value)
+}
+
+/// Checks `value` is finite and in `(0, 1]`.
+pub(crate) fn unit_interval(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    let allowed = "in (0, 1]";
+    if !value.is_finite() {
+        return Err(ParamError::NonFinite {
+            field,
+            value,
+            allowed,
+        });
+    }
+    if value <= 0.0 || value > 1.0 {
+        return Err(ParamError::OutOfRange {
+            field,
+            value,
+            allowed,
+        });
+    }
+    Ok(value)
+}
+
+/// Checks `value` is finite (any sign).
+pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
+    if !value.is_finite() {
+        return Err(ParamError::NonFinite {
+            field,
+            value,
+            allowed: "finite",
+        });
     }
     Ok(value)
 }

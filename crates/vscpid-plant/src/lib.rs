@@ -10,10 +10,23 @@
 //!
 //! Parameters are plain `*Spec` structs in SI units (unit in each field name) that only become
 //! usable through a validating `try_new`, which returns a [`ParamError`] naming the field, the
-//! value and the allowed range.
+//! value and the allowed range. [`ParameterScaling`] perturbs either spec for uncertainty studies.
 
 mod error;
+mod orifice;
+mod paper;
 mod plant;
+mod scaling;
+mod two_chamber;
 
 pub use error::ParamError;
+pub use paper::{
+    Direction, DirectionCoefficients, PaperModel, PaperParams, PaperParamsSpec,
+    PRESSURE_MARGIN_FLOOR_FRACTION,
+};
 pub use plant::{Plant, PlantInput, PlantOutputs};
+pub use scaling::ParameterScaling;
+pub use two_chamber::{
+    TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics, MIN_VOLUME_FRACTION_OF_DEAD,
+    PRESSURE_FLOOR_BAND_PA,
+};

@@ -1,0 +1,638 @@
+//! The two-chamber "truth" model: states `[y, y', p1, p2, xv, xv']`.
+//!
+//! Critically centred 4/3 valve with regularised orifices, position-dependent chamber volumes
+//! with dead volume, laminar internal/external leakage, a pressure floor, Stribeck + Coulomb +
+//! viscous friction, penalty end stops and first/second-order spool dynamics with a stroke limit
+//! (after Hopsan's `HydraulicCylinderC` and `Hydraulic43Valve`; see `docs/model.md`). Every
+//! effect beyond the paper's model can be switched off ([`TwoChamberSpec::all_effects_off`]).
+
+use crate::error::{finite, non_negative, positive, unit_interval, ParamError};
+use crate::orifice::signed_root;
+use crate::plant::{Plant, PlantInput, PlantOutputs};
+use crate::scaling::ParameterScaling;
+
+/// Width of the smooth ramp (Pa) above the pressure floor over which a falling pressure's
+/// derivative is faded to zero (a smoothstep, so RK4 sees a C¹ right-hand side).
+pub const PRESSURE_FLOOR_BAND_PA: f64 = 1.0e4;
+
+/// Chamber volumes are never taken below this fraction of the chamber's dead volume (only
+/// reachable beyond the stroke, i.e. inside an end stop or with end stops off); keeps `βe/V`
+/// finite for any finite state.
+pub const MIN_VOLUME_FRACTION_OF_DEAD: f64 = 0.5;
+
+/// Spool dynamics between the command and the actual spool position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)
+)]
+pub enum ValveDynamics {
+    /// `xv = clamp(command)`; states 4 and 5 are unused (their derivatives are 0).
+    None,
+    /// `xv' = (clamp(command) - xv)/τ`; state 5 is unused.
+    FirstOrder {
+        /// Time constant `τ` (s), `> 0`.
+        time_constant_s: f64,
+    },
+    /// `xv'' = ω² (clamp(command) - xv) - 2 ζ ω xv'`, with the spool held at the stroke limit.
+    SecondOrder {
+        /// Natural frequency `ω` (rad/s), `> 0`.
+        natural_frequency_rad_s: f64,
+        /// Damping ratio `ζ` (-), `> 0`.
+        damping_ratio: f64,
+    },
+}
+
+impl Default for ValveDynamics {
+    /// Second order, 100 Hz, `ζ = 0.7`: a Moog-class servo valve (bandwidth 10–200 Hz,
+    /// response 4–10 ms, hydraulics.md).
+    fn default() -> Self {
+        Self::SecondOrder {
+            natural_frequency_rad_s: 2.0 * std::f64::consts::PI * 100.0,
+            damping_ratio: 0.7,
+        }
+    }
+}
+
+/// Parameters of the two-chamber model. SI units, unit in each name; flat so that a scenario
+/// file can override single fields (`serde` feature; missing fields keep `Default`).
+///
+/// Position `y = 0` is mid-stroke, `|y| <= stroke_m/2`. `cap_volume_m3`/`rod_side_volume_m3`
+/// are the chamber volumes **at mid-stroke** (the paper's `V1`, `V2`), so
+/// `V1(y) = V1 + A1 y`, `V2(y) = V2 - A2 y` and the dead volumes are `V1 - A1 L/2`, `V2 - A2 L/2`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+pub struct TwoChamberSpec {
+    /// Supply pressure `ps` (Pa); eq. (23): 7 MPa.
+    pub supply_pressure_pa: f64,
+    /// Tank pressure `pT` (Pa); the paper's `p0 = 0`.
+    pub tank_pressure_pa: f64,
+    /// Cap-side piston area `A1` (m²); eq. (23).
+    pub cap_area_m2: f64,
+    /// Rod-side annulus area `A2` (m²), `<= A1`; eq. (23).
+    pub rod_side_area_m2: f64,
+    /// Cap-side chamber volume at mid-stroke (m³); eq. (23): 2e-4.
+    pub cap_volume_m3: f64,
+    /// Rod-side chamber volume at mid-stroke (m³); eq. (23): 1.5e-4.
+    pub rod_side_volume_m3: f64,
+    /// Stroke `L` (m); default 0.18 (dead volumes 23.6 and 17.7 cm³).
+    pub stroke_m: f64,
+    /// `true`: volumes follow the piston; `false`: frozen at `volume_freeze_position_m`.
+    pub variable_volumes: bool,
+    /// Position (m) at which the volumes are frozen when `variable_volumes` is `false`.
+    pub volume_freeze_position_m: f64,
+    /// Effective bulk modulus `βe` (Pa), constant; eq. (23).
+    pub bulk_modulus_pa: f64,
+    /// Moving mass `M` (kg); eq. (23).
+    pub mass_kg: f64,
+    /// Viscous damping `B` (N·s/m); eq. (23).
+    pub viscous_damping_n_s_per_m: f64,
+    /// Load stiffness `K` (N/m), acting about mid-stroke; eq. (23).
+    pub stiffness_n_per_m: f64,
+    /// Valve discharge coefficient `Cd` (-); eq. (23).
+    pub discharge_coefficient: f64,
+    /// Valve area gradient `w` (m); eq. (23).
+    pub area_gradient_m: f64,
+    /// Oil density `ρ` (kg/m³); eq. (23).
+    pub oil_density_kg_per_m3: f64,
+    /// Maximum spool displacement (m), default 2e-3 (about 53 L/min at 70 bar valve drop).
+    pub spool_stroke_m: f64,
+    /// Whether the spool (and the command) is limited to `±spool_stroke_m`.
+    pub spool_saturation: bool,
+    /// Laminar transition pressure `p_lam` of the regularised orifice (Pa), default 1e5
+    /// (1 bar); `0` selects the plain signed square root.
+    pub laminar_pressure_pa: f64,
+    /// Spool dynamics, default second order 100 Hz, `ζ = 0.7`.
+    pub valve_dynamics: ValveDynamics,
+    /// Internal (cross-piston) leakage coefficient `c_i` (m³/(s·Pa)); `0` = off.
+    pub internal_leakage_m3_per_s_pa: f64,
+    /// External leakage coefficient `c_e` of each chamber to drain (m³/(s·Pa)); `0` = off.
+    pub external_leakage_m3_per_s_pa: f64,
+    /// Whether falling chamber pressures stop at `pressure_floor_pa`.
+    pub pressure_floor: bool,
+    /// The pressure floor (Pa), `<= tank_pressure_pa`; default 0 (Hopsan clamps at 0).
+    pub pressure_floor_pa: f64,
+    /// Coulomb friction force `Fc` (N); `0` (with `static_friction_n = 0`) = off.
+    pub coulomb_friction_n: f64,
+    /// Static (breakaway) friction force `Fs >= Fc` (N).
+    pub static_friction_n: f64,
+    /// Stribeck velocity `vs` (m/s), `> 0`.
+    pub stribeck_velocity_m_s: f64,
+    /// Velocity `v_eps` (m/s) of the `tanh(v/v_eps)` smoothing of the friction sign, `> 0`.
+    pub friction_smoothing_velocity_m_s: f64,
+    /// Whether the end stops at `±stroke_m/2` act.
+    pub end_stops: bool,
+    /// End-stop stiffness (N/m), default 1e9.
+    pub end_stop_stiffness_n_per_m: f64,
+    /// End-stop damping (N·s/m), default `2 sqrt(k M)` (ζ = 1 on the default mass).
+    pub end_stop_damping_n_s_per_m: f64,
+}
+
+impl Default for TwoChamberSpec {
+    fn default() -> Self {
+        let mass_kg = 100.0;
+        let end_stop_stiffness_n_per_m = 1.0e9;
+        Self {
+            supply_pressure_pa: 7.0e6,
+            tank_pressure_pa: 0.0,
+            cap_area_m2: 1.96e-3,
+            rod_side_area_m2: 1.47e-3,
+            cap_volume_m3: 2.0e-4,
+            rod_side_volume_m3: 1.5e-4,
+            stroke_m: 0.18,
+            variable_volumes: true,
+            volume_freeze_position_m: 0.0,
+            bulk_modulus_pa: 1.4e9,
+            mass_kg,
+            viscous_damping_n_s_per_m: 340.0,
+            stiffness_n_per_m: 1000.0,
+            discharge_coefficient: 0.62,
+            area_gradient_m: 0.008,
+            oil_density_kg_per_m3: 870.0,
+            spool_stroke_m: 2.0e-3,
+            spool_saturation: true,
+            laminar_pressure_pa: 1.0e5,
+            valve_dynamics: ValveDynamics::default(),
+            internal_leakage_m3_per_s_pa: 1.0e-13,
+            external_leakage_m3_per_s_pa: 0.0,
+            pressure_floor: true,
+            pressure_floor_pa: 0.0,
+            coulomb_friction_n: 100.0,
+            static_friction_n: 150.0,
+            stribeck_velocity_m_s: 0.01,
+            friction_smoothing_velocity_m_s: 1.0e-3,
+            end_stops: true,
+            end_stop_stiffness_n_per_m,
+            end_stop_damping_n_s_per_m: 2.0 * (end_stop_stiffness_n_per_m * mass_kg).sqrt(),
+        }
+    }
+}
+
+impl TwoChamberSpec {
+    /// The defaults: eq. (23) plus the documented values of the extra effects.
+    pub fn paper_defaults() -> Self {
+        Self::default()
+    }
+
+    /// The defaults with every effect beyond the paper's model switched off: volumes frozen at
+    /// mid-stroke (the paper's `V1`, `V2`), no leakage, no pressure floor, no Coulomb/Stribeck
+    /// friction, no end stops, no spool dynamics, plain square-root orifice. The spool
+    /// saturation stays on (set `spool_saturation = false` to drop it too).
+    pub fn all_effects_off() -> Self {
+        Self {
+            variable_volumes: false,
+            volume_freeze_position_m: 0.0,
+            laminar_pressure_pa: 0.0,
+            valve_dynamics: ValveDynamics::None,
+            internal_leakage_m3_per_s_pa: 0.0,
+            external_leakage_m3_per_s_pa: 0.0,
+            pressure_floor: false,
+            coulomb_friction_n: 0.0,
+            static_friction_n: 0.0,
+            end_stops: false,
+            ..Self::default()
+        }
+    }
+
+    /// This spec with the factors of `s` applied (`coulomb_friction` scales both `Fc` and
+    /// `Fs`; `leakage` both coefficients). Re-validate with [`TwoChamberParams::try_new`].
+    #[must_use]
+    pub fn scaled(&self, s: &ParameterScaling) -> Self {
+        Self {
+            supply_pressure_pa: self.supply_pressure_pa * s.supply_pressure,
+            bulk_modulus_pa: self.bulk_modulus_pa * s.bulk_modulus,
+            mass_kg: self.mass_kg * s.mass,
+            viscous_damping_n_s_per_m: self.viscous_damping_n_s_per_m * s.viscous_damping,
+            stiffness_n_per_m: self.stiffness_n_per_m * s.stiffness,
+            internal_leakage_m3_per_s_pa: self.internal_leakage_m3_per_s_pa * s.leakage,
+            external_leakage_m3_per_s_pa: self.external_leakage_m3_per_s_pa * s.leakage,
+            coulomb_friction_n: self.coulomb_friction_n * s.coulomb_friction,
+            static_friction_n: self.static_friction_n * s.coulomb_friction,
+            ..*self
+        }
+    }
+}
+
+/// Validated parameters of the two-chamber model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoChamberParams {
+    spec: TwoChamberSpec,
+}
+
+impl TwoChamberParams {
+    /// Validates `spec` (see `docs/model.md` for every range). Cross-field checks
+    /// ([`ParamError::Inconsistent`]): `A2 <= A1`, `pT < ps`, both dead volumes `> 0` (i.e. both
+    /// chambers keep a positive volume over the whole stroke), `Fs >= Fc`,
+    /// `pressure_floor_pa <= pT`, `|volume_freeze_position_m| <= L/2`.
+    pub fn try_new(spec: TwoChamberSpec) -> Result<Self, ParamError> {
+        let s = &spec;
+        let ps = positive("supply_pressure_pa", s.supply_pressure_pa)?;
+        let pt = non_negative("tank_pressure_pa", s.tank_pressure_pa)?;
+        let a1 = positive("cap_area_m2", s.cap_area_m2)?;
+        let a2 = positive("rod_side_area_m2", s.rod_side_area_m2)?;
+        let v1 = positive("cap_volume_m3", s.cap_volume_m3)?;
+        let v2 = positive("rod_side_volume_m3", s.rod_side_volume_m3)?;
+        let l = positive("stroke_m", s.stroke_m)?;
+        let y_freeze = finite("volume_freeze_position_m", s.volume_freeze_position_m)?;
+        positive("bulk_modulus_pa", s.bulk_modulus_pa)?;
+        positive("mass_kg", s.mass_kg)?;
+        non_negative("viscous_damping_n_s_per_m", s.viscous_damping_n_s_per_m)?;
+        non_negative("stiffness_n_per_m", s.stiffness_n_per_m)?;
+        unit_interval("discharge_coefficient", s.discharge_coefficient)?;
+        positive("area_gradient_m", s.area_gradient_m)?;
+        positive("oil_density_kg_per_m3", s.oil_density_kg_per_m3)?;
+        positive("spool_stroke_m", s.spool_stroke_m)?;
+        non_negative("laminar_pressure_pa", s.laminar_pressure_pa)?;
+        match s.valve_dynamics {
+            ValveDynamics::None => {}
+            ValveDynamics::FirstOrder { time_constant_s } => {
+                positive("valve_dynamics.time_constant_s", time_constant_s)?;
+            }
+            ValveDynamics::SecondOrder {
+                natural_frequency_rad_s,
+                damping_ratio,
+            } => {
+                positive(
+                    "valve_dynamics.natural_frequency_rad_s",
+                    natural_frequency_rad_s,
+                )?;
+                positive("valve_dynamics.damping_ratio", damping_ratio)?;
+            }
+        }
+        non_negative(
+            "internal_leakage_m3_per_s_pa",
+            s.internal_leakage_m3_per_s_pa,
+        )?;
+        non_negative(
+            "external_leakage_m3_per_s_pa",
+            s.external_leakage_m3_per_s_pa,
+        )?;
+        let floor = finite("pressure_floor_pa", s.pressure_floor_pa)?;
+        let fc = non_negative("coulomb_friction_n", s.coulomb_friction_n)?;
+        let fs = non_negative("static_friction_n", s.static_friction_n)?;
+        positive("stribeck_velocity_m_s", s.stribeck_velocity_m_s)?;
+        positive(
+            "friction_smoothing_velocity_m_s",
+            s.friction_smoothing_velocity_m_s,
+        )?;
+        positive("end_stop_stiffness_n_per_m", s.end_stop_stiffness_n_per_m)?;
+        non_negative("end_stop_damping_n_s_per_m", s.end_stop_damping_n_s_per_m)?;
+
+        if a2 > a1 {
+            return Err(ParamError::Inconsistent {
+                field: "rod_side_area_m2",
+                value: a2,
+                reason: format!(
+                    "the annulus area must not exceed cap_area_m2 = {a1} (allowed: \
+                     0 < rod_side_area_m2 <= cap_area_m2)"
+                ),
+            });
+        }
+        if pt >= ps {
+            return Err(ParamError::Inconsistent {
+                field: "tank_pressure_pa",
+                value: pt,
+                reason: format!("must be below supply_pressure_pa = {ps} (allowed: 0 <= pT < ps)"),
+            });
+        }
+        let dead1 = v1 - a1 * l / 2.0;
+        if dead1 <= 0.0 {
+            return Err(ParamError::Inconsistent {
+                field: "stroke_m",
+                value: l,
+                reason: format!(
+                    "the cap-side volume cap_volume_m3 - cap_area_m2 * stroke_m/2 = {dead1} m³ at \
+                     the retracted end must be > 0 (allowed: stroke_m < 2 * cap_volume_m3 / \
+                     cap_area_m2 = {} m)",
+                    2.0 * v1 / a1
+                ),
+            });
+        }
+        let dead2 = v2 - a2 * l / 2.0;
+        if dead2 <= 0.0 {
+            return Err(ParamError::Inconsistent {
+                field: "stroke_m",
+                value: l,
+                reason: format!(
+                    "the rod-side volume rod_side_volume_m3 - rod_side_area_m2 * stroke_m/2 = \
+                     {dead2} m³ at the extended end must be > 0 (allowed: stroke_m < 2 * \
+                     rod_side_volume_m3 / rod_side_area_m2 = {} m)",
+                    2.0 * v2 / a2
+                ),
+            });
+        }
+        if y_freeze.abs() > l / 2.0 {
+            return Err(ParamError::Inconsistent {
+                field: "volume_freeze_position_m",
+                value: y_freeze,
+                reason: format!(
+                    "must lie on the stroke (allowed: |y| <= stroke_m/2 = {})",
+                    l / 2.0
+                ),
+            });
+        }
+        if fs < fc {
+            return Err(ParamError::Inconsistent {
+                field: "static_friction_n",
+                value: fs,
+                reason: format!(
+                    "the breakaway force must not be below coulomb_friction_n = {fc} (allowed: \
+                     static_friction_n >= coulomb_friction_n)"
+                ),
+            });
+        }
+        if floor > pt {
+            return Err(ParamError::Inconsistent {
+                field: "pressure_floor_pa",
+                value: floor,
+                reason: format!("must not exceed tank_pressure_pa = {pt} (allowed: floor <= pT)"),
+            });
+        }
+        Ok(Self { spec })
+    }
+
+    /// The validated spec.
+    pub fn spec(&self) -> &TwoChamberSpec {
+        &self.spec
+    }
+
+    /// Area ratio `n = A2/A1`, in `(0, 1]`.
+    pub fn area_ratio(&self) -> f64 {
+        self.spec.rod_side_area_m2 / self.spec.cap_area_m2
+    }
+
+    /// Cap-side dead volume `V1 - A1 L/2` (m³): the volume at the retracted end.
+    pub fn cap_dead_volume_m3(&self) -> f64 {
+        self.spec.cap_volume_m3 - self.spec.cap_area_m2 * self.spec.stroke_m / 2.0
+    }
+
+    /// Rod-side dead volume `V2 - A2 L/2` (m³): the volume at the extended end.
+    pub fn rod_side_dead_volume_m3(&self) -> f64 {
+        self.spec.rod_side_volume_m3 - self.spec.rod_side_area_m2 * self.spec.stroke_m / 2.0
+    }
+}
+
+/// The two-chamber model. States `[y, y', p1, p2, xv, xv']`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoChamberModel {
+    params: TwoChamberParams,
+}
+
+/// Smoothstep on `[0, 1]`.
+fn smoothstep(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
+impl TwoChamberModel {
+    /// A model with validated parameters.
+    pub fn new(params: TwoChamberParams) -> Self {
+        Self { params }
+    }
+
+    /// Its parameters.
+    pub fn params(&self) -> &TwoChamberParams {
+        &self.params
+    }
+
+    /// Chamber volumes `(V1, V2)` (m³) used at position `position_m`: `V1 + A1 y` and
+    /// `V2 - A2 y` (or frozen), each floored at [`MIN_VOLUME_FRACTION_OF_DEAD`] × dead volume.
+    pub fn chamber_volumes_m3(&self, position_m: f64) -> (f64, f64) {
+        let s = &self.params.spec;
+        let y = if s.variable_volumes {
+            position_m
+        } else {
+            s.volume_freeze_position_m
+        };
+        let v1 = s.cap_volume_m3 + s.cap_area_m2 * y;
+        let v2 = s.rod_side_volume_m3 - s.rod_side_area_m2 * y;
+        let min1 = MIN_VOLUME_FRACTION_OF_DEAD * self.params.cap_dead_volume_m3();
+        let min2 = MIN_VOLUME_FRACTION_OF_DEAD * self.params.rod_side_dead_volume_m3();
+        // `max` also maps a NaN volume (NaN position) to the floor.
+        (v1.max(min1), v2.max(min2))
+    }
+
+    /// The command after the spool saturation (if on).
+    fn limit(&self, spool_m: f64) -> f64 {
+        let s = &self.params.spec;
+        if s.spool_saturation {
+            spool_m.clamp(-s.spool_stroke_m, s.spool_stroke_m)
+        } else {
+            spool_m
+        }
+    }
+
+    /// The spool displacement acting on the ports at state `x` under `input` (m).
+    pub fn spool_position_m(&self, x: &[f64; 6], input: &PlantInput) -> f64 {
+        match self.params.spec.valve_dynamics {
+            ValveDynamics::None => self.limit(input.spool_command_m),
+            _ => self.limit(x[4]),
+        }
+    }
+
+    /// Valve flows `(Q1 into chamber 1, Q2 out of chamber 2)` (m³/s) at spool `xv` (m) and
+    /// chamber pressures `p1`, `p2` (Pa), critically centred 4/3 valve.
+    pub fn valve_flows_m3_s(&self, xv: f64, p1: f64, p2: f64) -> (f64, f64) {
+        let s = &self.params.spec;
+        let (ps, pt, pl, rho) = (
+            s.supply_pressure_pa,
+            s.tank_pressure_pa,
+            s.laminar_pressure_pa,
+            s.oil_density_kg_per_m3,
+        );
+        let k = s.discharge_coefficient * s.area_gradient_m * xv;
+        if xv >= 0.0 {
+            (
+                k * signed_root(ps - p1, pl, rho),
+                k * signed_root(p2 - pt, pl, rho),
+            )
+        } else {
+            (
+                k * signed_root(p1 - pt, pl, rho),
+                k * signed_root(ps - p2, pl, rho),
+            )
+        }
+    }
+
+    /// Friction force (N) opposing velocity `v`: viscous `B v` plus the smooth Stribeck +
+    /// Coulomb curve `(Fc + (Fs - Fc) exp(-(v/vs)²)) tanh(v/v_eps)`.
+    pub fn friction_force_n(&self, velocity_m_s: f64) -> f64 {
+        let s = &self.params.spec;
+        let v = velocity_m_s;
+        let stribeck = (v / s.stribeck_velocity_m_s).powi(2);
+        let level =
+            s.coulomb_friction_n + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+        s.viscous_damping_n_s_per_m * v + level * (v / s.friction_smoothing_velocity_m_s).tanh()
+    }
+
+    /// End-stop force (N) at `(y, y')`: a spring-damper beyond `±L/2` that only pushes back.
+    pub fn end_stop_force_n(&self, position_m: f64, velocity_m_s: f64) -> f64 {
+        let s = &self.params.spec;
+        if !s.end_stops {
+            return 0.0;
+        }
+        let (k, c) = (s.end_stop_stiffness_n_per_m, s.end_stop_damping_n_s_per_m);
+        let half = s.stroke_m / 2.0;
+        if position_m > half {
+            -(k * (position_m - half) + c * velocity_m_s).max(0.0)
+        } else if position_m < -half {
+            (k * (-half - position_m) - c * velocity_m_s).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// Piston acceleration (m/s²) at state `x` under `input`.
+    pub fn acceleration_m_s2(&self, x: &[f64; 6], input: &PlantInput) -> f64 {
+        let s = &self.params.spec;
+        let (y, v, p1, p2) = (x[0], x[1], x[2], x[3]);
+        let force = p1 * s.cap_area_m2
+            - p2 * s.rod_side_area_m2
+            - self.friction_force_n(v)
+            - s.stiffness_n_per_m * y
+            - input.load_force_n
+            + self.end_stop_force_n(y, v);
+        force / s.mass_kg
+    }
+
+    /// Hydraulic natural frequency `ωh(y) = sqrt(A1²/M (βe/V1(y) + n² βe/V2(y)))` (rad/s)
+    /// (Jelali & Kroll eq. 4.247), with this model's volumes. Useful to choose a step size.
+    pub fn hydraulic_natural_frequency_rad_s(&self, position_m: f64) -> f64 {
+        let s = &self.params.spec;
+        let (v1, v2) = self.chamber_volumes_m3(position_m);
+        let n = self.params.area_ratio();
+        (s.cap_area_m2.powi(2) / s.mass_kg
+            * (s.bulk_modulus_pa / v1 + n * n * s.bulk_modulus_pa / v2))
+            .sqrt()
+    }
+
+    /// Upper bound (1/s) of the pressure-mode eigenvalue due to the laminar orifice slope
+    /// near `Δp = 0`: `βe/V_min · Cd w x_max sqrt(2/(ρ p_lam))` with `V_min` the smaller dead
+    /// volume; `∞` for the plain root. Explicit RK4 needs `h·λ <~ 2.8`.
+    pub fn orifice_stiffness_bound_per_s(&self) -> f64 {
+        let s = &self.params.spec;
+        if s.laminar_pressure_pa <= 0.0 {
+            return f64::INFINITY;
+        }
+        let vmin = self
+            .params
+            .cap_dead_volume_m3()
+            .min(self.params.rod_side_dead_volume_m3());
+        s.bulk_modulus_pa / vmin
+            * s.discharge_coefficient
+            * s.area_gradient_m
+            * s.spool_stroke_m
+            * (2.0 / (s.oil_density_kg_per_m3 * s.laminar_pressure_pa)).sqrt()
+    }
+
+    /// The floor on a chamber pressure's derivative: a falling pressure is faded to zero over
+    /// [`PRESSURE_FLOOR_BAND_PA`] above the floor; rising pressures are never changed.
+    fn floor_rate(&self, p: f64, dp: f64) -> f64 {
+        let s = &self.params.spec;
+        if s.pressure_floor && dp < 0.0 {
+            dp * smoothstep((p - s.pressure_floor_pa) / PRESSURE_FLOOR_BAND_PA)
+        } else {
+            dp
+        }
+    }
+
+    /// Load pressure of eq. (1) for spool `xv`: `p1 - n p2` (`xv >= 0`), `p2 - p1/n` (`xv < 0`).
+    pub fn load_pressure_pa(&self, xv: f64, p1: f64, p2: f64) -> f64 {
+        let n = self.params.area_ratio();
+        if xv >= 0.0 {
+            p1 - n * p2
+        } else {
+            p2 - p1 / n
+        }
+    }
+}
+
+impl Plant<6> for TwoChamberModel {
+    fn name(&self) -> &'static str {
+        "twochamber"
+    }
+
+    fn state_names(&self) -> [&'static str; 6] {
+        ["y", "y_dot", "p1", "p2", "xv", "xv_dot"]
+    }
+
+    /// Valve closed, at rest, with the pressures of the zero-velocity limit of steady
+    /// extension: `pL = (K y + FL)/A1`, `p1 = (pL + n pT + n³ ps)/(1+n³)`, `p2 = pT + n²(ps - p1)`
+    /// (so `p1 A1 - p2 A2 = K y + FL`).
+    fn rest_state(&self, position_m: f64, load_force_n: f64) -> [f64; 6] {
+        let s = &self.params.spec;
+        let n = self.params.area_ratio();
+        let (n2, n3) = (n * n, n * n * n);
+        let (ps, pt) = (s.supply_pressure_pa, s.tank_pressure_pa);
+        let pl = (s.stiffness_n_per_m * position_m + load_force_n) / s.cap_area_m2;
+        let p1 = (pl + n * pt + n3 * ps) / (1.0 + n3);
+        let p2 = pt + n2 * (ps - p1);
+        [position_m, 0.0, p1, p2, 0.0, 0.0]
+    }
+
+    fn derivatives(&self, _t_s: f64, x: &[f64; 6], input: &PlantInput, dx: &mut [f64; 6]) {
+        let s = &self.params.spec;
+        let (y, v, p1, p2) = (x[0], x[1], x[2], x[3]);
+
+        // Spool.
+        let command = self.limit(input.spool_command_m);
+        let (dxv, dxv_dot) = match s.valve_dynamics {
+            ValveDynamics::None => (0.0, 0.0),
+            ValveDynamics::FirstOrder { time_constant_s } => {
+                ((command - x[4]) / time_constant_s, 0.0)
+            }
+            ValveDynamics::SecondOrder {
+                natural_frequency_rad_s: w,
+                damping_ratio: z,
+            } => {
+                let accel = w * w * (command - x[4]) - 2.0 * z * w * x[5];
+                let xmax = s.spool_stroke_m;
+                let pinned_up = s.spool_saturation && x[4] >= xmax && x[5] > 0.0;
+                let pinned_down = s.spool_saturation && x[4] <= -xmax && x[5] < 0.0;
+                if pinned_up {
+                    // Held at the stop: the position stops, the velocity decays at rate ω and
+                    // only an inward acceleration is passed on.
+                    (0.0, -w * x[5] + accel.min(0.0))
+                } else if pinned_down {
+                    (0.0, -w * x[5] + accel.max(0.0))
+                } else {
+                    (x[5], accel)
+                }
+            }
+        };
+        let xv = self.spool_position_m(x, input);
+
+        // Valve, leakage, chambers.
+        let (q1, q2) = self.valve_flows_m3_s(xv, p1, p2);
+        let qli = s.internal_leakage_m3_per_s_pa * (p1 - p2);
+        let qle1 = s.external_leakage_m3_per_s_pa * p1;
+        let qle2 = s.external_leakage_m3_per_s_pa * p2;
+        let (v1, v2) = self.chamber_volumes_m3(y);
+        let (a1, a2, be) = (s.cap_area_m2, s.rod_side_area_m2, s.bulk_modulus_pa);
+        let dp1 = be / v1 * (q1 - a1 * v - qli - qle1);
+        let dp2 = be / v2 * (-q2 + a2 * v + qli - qle2);
+
+        dx[0] = v;
+        dx[1] = self.acceleration_m_s2(x, input);
+        dx[2] = self.floor_rate(p1, dp1);
+        dx[3] = self.floor_rate(p2, dp2);
+        dx[4] = dxv;
+        dx[5] = dxv_dot;
+    }
+
+    /// Chamber pressures are states; `pL` is eq. (1) for the actual spool position.
+    fn outputs(&self, x: &[f64; 6], input: &PlantInput) -> PlantOutputs {
+        let xv = self.spool_position_m(x, input);
+        PlantOutputs {
+            position_m: x[0],
+            velocity_m_s: x[1],
+            acceleration_m_s2: self.acceleration_m_s2(x, input),
+            load_pressure_pa: self.load_pressure_pa(xv, x[2], x[3]),
+            cap_pressure_pa: Some(x[2]),
+            rod_pressure_pa: Some(x[3]),
+            spool_position_m: xv,
+        }
+    }
+}
