@@ -1,1 +1,34 @@
-//! Theorem 1 of the paper as a tool (see the crate README / docs/controllers.md).
+//! # vscpid-stability
+//!
+//! Theorem 1 of the paper as a tool: the constants `ρ1..ρ4` of eq. (10), `q, g, p` of eq. (14),
+//! and the three conditions of (10) evaluated at the worst case over an operating envelope of
+//! load pressure and spool opening, for both directions of motion. See `docs/stability.md`.
+//!
+//! * [`Rhos::new`] — `ρ1 = γKcK`, `ρ2 = γKcB + γA² + K/M`, `ρ3 = γKcM + B/M`, `ρ4 = γAKq`
+//!   (the seed's `ρ4 = γA1Kp` is read as `Kq`: `ρ4` is the input gain of (3)), with `ρ4` scaled
+//!   to the controller's unit of `u` by `spool_m_per_unit`;
+//! * [`Qgp::new`] — eq. (14), and the Lyapunov function (16) [`Qgp::lyapunov`];
+//! * [`Alphas`] — the bounds of Assumption A (9), with helpers for sinusoids, constants, sampled
+//!   references and the disturbance bound [`disturbance_bound`];
+//! * [`evaluate`] — the conditions over an [`Envelope`] for a [`PlantCoefficientModel`],
+//!   returning a [`StabilityReport`] whose `Display` is a readable table;
+//! * [`vdot_exact`] / [`vdot_paper`] — the exact derivative of `V` along the frozen-coefficient
+//!   closed loop and the paper's expression for it, which differ by `p (e1 e3 − e2²)`: the
+//!   paper's proof treats the non-symmetric Φ as symmetric (see `docs/stability.md`).
+
+mod alphas;
+mod envelope;
+mod error;
+mod paper;
+mod rho;
+
+pub use alphas::{disturbance_bound, ramp_rate_n_per_s, Alphas};
+pub use envelope::{
+    evaluate, ConditionResult, DirectionReport, Envelope, OperatingPoint, PlantCoefficientModel,
+    StabilityInputs, StabilityReport, CONDITION_NAMES,
+};
+pub use error::StabilityError;
+pub use rho::{
+    sign, sliding_variable, vdot_exact, vdot_paper, Direction, Gains, Mechanics, PointCoefficients,
+    Qgp, Rhos,
+};

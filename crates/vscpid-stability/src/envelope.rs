@@ -1,0 +1,406 @@
+//! Theorem 1's conditions (10) at the worst case over an operating envelope.
+
+use core::fmt;
+
+use crate::alphas::Alphas;
+use crate::error::{non_negative, positive, StabilityError};
+use crate::rho::{Direction, Gains, Mechanics, PointCoefficients, Qgp, Rhos};
+
+/// A plant that can give the linearised coefficients of model (3) at an operating point.
+pub trait PlantCoefficientModel {
+    /// Mass, damping and stiffness of the load.
+    fn mechanics(&self) -> Mechanics;
+    /// `Kq, Kc, γ, A` for `direction` at load pressure `load_pressure_pa` (Pa) and signed spool
+    /// displacement `spool_m` (m; `≥ 0` for extension, `≤ 0` for retraction, `±0` at a closed
+    /// valve).
+    ///
+    /// # Errors
+    /// [`StabilityError::Coefficients`] if the point is outside the model's domain.
+    fn point_coefficients(
+        &self,
+        direction: Direction,
+        load_pressure_pa: f64,
+        spool_m: f64,
+    ) -> Result<PointCoefficients, StabilityError>;
+}
+
+/// The operating envelope: a rectangular grid over load pressure and spool opening.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Envelope {
+    /// Smallest load pressure `pL` (Pa) (may be negative: an assisting load).
+    pub load_pressure_min_pa: f64,
+    /// Largest load pressure `pL` (Pa) (must stay below the supply pressure).
+    pub load_pressure_max_pa: f64,
+    /// Largest spool opening `|xv|` (m); the grid runs over `[0, spool_max_m]`.
+    pub spool_max_m: f64,
+    /// Grid points over `pL` (`≥ 1`; 1 only when min = max).
+    pub load_pressure_points: usize,
+    /// Grid points over `|xv|` (`≥ 2`, so that both 0 and the maximum are included).
+    pub spool_points: usize,
+}
+
+impl Envelope {
+    /// Checks the ranges and the grid sizes.
+    ///
+    /// # Errors
+    /// [`StabilityError::InvalidInput`] naming the offending field.
+    pub fn validate(&self) -> Result<(), StabilityError> {
+        let lo = self.load_pressure_min_pa;
+        let hi = self.load_pressure_max_pa;
+        if !(lo.is_finite() && hi.is_finite() && hi >= lo) {
+            return Err(StabilityError::InvalidInput {
+                field: "envelope.load_pressure_max_pa",
+                value: hi,
+                allowed: "finite, >= load_pressure_min_pa",
+            });
+        }
+        non_negative("envelope.spool_max_m", self.spool_max_m)?;
+        let need = if hi > lo { 2 } else { 1 };
+        if self.load_pressure_points < need {
+            return Err(StabilityError::InvalidInput {
+                field: "envelope.load_pressure_points",
+                value: self.load_pressure_points as f64,
+                allowed: ">= 2 (>= 1 when min = max)",
+            });
+        }
+        if self.spool_points < 2 {
+            return Err(StabilityError::InvalidInput {
+                field: "envelope.spool_points",
+                value: self.spool_points as f64,
+                allowed: ">= 2",
+            });
+        }
+        Ok(())
+    }
+
+    /// The grid points `(pL, xv)` for `direction` (`xv` carries the direction's sign; the closed
+    /// valve is `+0.0` or `−0.0`).
+    pub fn grid(&self, direction: Direction) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let np = self.load_pressure_points;
+        let nx = self.spool_points;
+        (0..np).flat_map(move |i| {
+            let pl = if np == 1 {
+                self.load_pressure_min_pa
+            } else {
+                self.load_pressure_min_pa
+                    + (i as f64) * (self.load_pressure_max_pa - self.load_pressure_min_pa)
+                        / ((np - 1) as f64)
+            };
+            (0..nx).map(move |j| {
+                let xv = (j as f64) * self.spool_max_m / ((nx - 1) as f64);
+                (pl, direction.sign() * xv)
+            })
+        })
+    }
+}
+
+/// Everything Theorem 1 needs besides the plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityInputs {
+    /// The VSCPID gains (8) and surface coefficients (5).
+    pub gains: Gains,
+    /// Metres of spool per unit of `u` (1.0: `u` in m; 1e-3: `u` in mm).
+    pub spool_m_per_unit: f64,
+    /// The operating envelope.
+    pub envelope: Envelope,
+    /// The bounds of Assumption A.
+    pub bounds: Alphas,
+}
+
+/// An operating point of the envelope.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OperatingPoint {
+    /// Load pressure `pL` (Pa).
+    pub load_pressure_pa: f64,
+    /// Signed spool displacement `xv` (m).
+    pub spool_m: f64,
+}
+
+/// One condition of (10), written as `lhs < rhs`, at its worst point of the envelope.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConditionResult {
+    /// Its name, e.g. `C1: λ1 < ρ2 + ρ4·Kd`.
+    pub name: &'static str,
+    /// Left-hand side at the worst point.
+    pub lhs: f64,
+    /// Right-hand side at the worst point.
+    pub rhs: f64,
+    /// `rhs − lhs` (same unit as both sides); `> 0` when the condition holds.
+    pub margin: f64,
+    /// `margin / |rhs|` (dimensionless; `−∞`/`+∞`/NaN-free: 0 when `rhs = 0` and `lhs = 0`).
+    pub relative_margin: f64,
+    /// Whether `lhs < rhs` at every grid point.
+    pub holds: bool,
+    /// The grid point with the smallest relative margin.
+    pub worst_point: OperatingPoint,
+}
+
+/// Names of the three conditions.
+pub const CONDITION_NAMES: [&str; 3] = [
+    "C1: λ1 < ρ2 + ρ4·Kd",
+    "C2: λ2 < ρ3",
+    "C3: ρ1α1+ρ2α2+ρ3α3+α4+α5 < ρ4·h",
+];
+
+/// The result for one direction of motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionReport {
+    /// The direction.
+    pub direction: Direction,
+    /// C1, C2, C3, each at its own worst point.
+    pub conditions: [ConditionResult; 3],
+    /// The worst point of C3 (the largest required `h`).
+    pub worst_point: OperatingPoint,
+    /// The smallest `h` (control units) satisfying C3 everywhere:
+    /// `max over the grid of (ρ1α1+ρ2α2+ρ3α3+α4+α5)/ρ4`.
+    pub h_min: f64,
+    /// `ρ1..ρ4` at [`Self::worst_point`].
+    pub rhos: Rhos,
+    /// `q, g, p` at [`Self::worst_point`].
+    pub qgp: Qgp,
+    /// Smallest `q` over the grid.
+    pub q_min: f64,
+    /// Smallest `g` over the grid.
+    pub g_min: f64,
+}
+
+impl DirectionReport {
+    /// Whether all three conditions hold over the envelope.
+    pub fn holds(&self) -> bool {
+        self.conditions.iter().all(|c| c.holds)
+    }
+}
+
+/// Theorem 1 evaluated over the envelope for both directions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityReport {
+    /// `u > 0`.
+    pub extension: DirectionReport,
+    /// `u < 0`.
+    pub retraction: DirectionReport,
+}
+
+impl StabilityReport {
+    /// Whether every condition holds in both directions.
+    pub fn holds(&self) -> bool {
+        self.extension.holds() && self.retraction.holds()
+    }
+
+    /// The report of `direction`.
+    pub fn direction(&self, direction: Direction) -> &DirectionReport {
+        match direction {
+            Direction::Extension => &self.extension,
+            Direction::Retraction => &self.retraction,
+        }
+    }
+}
+
+/// Sides `(lhs, rhs)` of C1, C2, C3 at one point.
+fn sides(r: &Rhos, gains: &Gains, al: &Alphas) -> [(f64, f64); 3] {
+    [
+        (gains.lambda1, r.rho2 + r.rho4 * gains.kd),
+        (gains.lambda2, r.rho3),
+        (
+            r.rho1 * al.a1_m
+                + r.rho2 * al.a2_m_per_s
+                + r.rho3 * al.a3_m_per_s2
+                + al.a4_m_per_s3
+                + al.a5_m_per_s3,
+            r.rho4 * gains.h,
+        ),
+    ]
+}
+
+fn relative(lhs: f64, rhs: f64) -> f64 {
+    let m = rhs - lhs;
+    if rhs != 0.0 {
+        m / rhs.abs()
+    } else if m == 0.0 {
+        0.0
+    } else {
+        m.signum() * f64::INFINITY
+    }
+}
+
+fn validate_alphas(a: &Alphas) -> Result<(), StabilityError> {
+    non_negative("bounds.a1_m", a.a1_m)?;
+    non_negative("bounds.a2_m_per_s", a.a2_m_per_s)?;
+    non_negative("bounds.a3_m_per_s2", a.a3_m_per_s2)?;
+    non_negative("bounds.a4_m_per_s3", a.a4_m_per_s3)?;
+    non_negative("bounds.a5_m_per_s3", a.a5_m_per_s3)?;
+    Ok(())
+}
+
+/// Evaluates the three conditions of (10) at every grid point of the envelope, for both
+/// directions, and reports each at its worst point (smallest relative margin).
+///
+/// # Errors
+/// [`StabilityError::InvalidInput`] for invalid gains, scale, envelope or bounds;
+/// [`StabilityError::Coefficients`] from the model.
+pub fn evaluate<Mdl: PlantCoefficientModel + ?Sized>(
+    model: &Mdl,
+    inputs: &StabilityInputs,
+) -> Result<StabilityReport, StabilityError> {
+    inputs.gains.validate()?;
+    positive("spool_m_per_unit", inputs.spool_m_per_unit)?;
+    inputs.envelope.validate()?;
+    validate_alphas(&inputs.bounds)?;
+    let mech = model.mechanics();
+    let mut out = [None, None];
+    for (slot, direction) in out.iter_mut().zip(Direction::BOTH) {
+        *slot = Some(evaluate_direction(model, &mech, inputs, direction)?);
+    }
+    let [Some(extension), Some(retraction)] = out else {
+        unreachable!("both directions evaluated")
+    };
+    Ok(StabilityReport {
+        extension,
+        retraction,
+    })
+}
+
+fn evaluate_direction<Mdl: PlantCoefficientModel + ?Sized>(
+    model: &Mdl,
+    mech: &Mechanics,
+    inputs: &StabilityInputs,
+    direction: Direction,
+) -> Result<DirectionReport, StabilityError> {
+    let gains = &inputs.gains;
+    let mut worst: [Option<(f64, f64, f64, OperatingPoint)>; 3] = [None; 3];
+    let mut all_hold = [true; 3];
+    let mut h_min = f64::NEG_INFINITY;
+    let mut h_point = None;
+    let mut q_min = f64::INFINITY;
+    let mut g_min = f64::INFINITY;
+    for (pl, xv) in inputs.envelope.grid(direction) {
+        let point = OperatingPoint {
+            load_pressure_pa: pl,
+            spool_m: xv,
+        };
+        let c = model.point_coefficients(direction, pl, xv)?;
+        let r = Rhos::new(&c, mech, inputs.spool_m_per_unit).map_err(|e| {
+            StabilityError::Coefficients {
+                load_pressure_pa: pl,
+                spool_m: xv,
+                reason: e.to_string(),
+            }
+        })?;
+        let k = Qgp::new(&r, gains);
+        q_min = q_min.min(k.q);
+        g_min = g_min.min(k.g);
+        for (i, (lhs, rhs)) in sides(&r, gains, &inputs.bounds).into_iter().enumerate() {
+            all_hold[i] &= lhs < rhs;
+            let rel = relative(lhs, rhs);
+            if worst[i].is_none_or(|(_, _, w, _)| rel < w) {
+                worst[i] = Some((lhs, rhs, rel, point));
+            }
+            if i == 2 {
+                let need = lhs / r.rho4;
+                if need > h_min {
+                    h_min = need;
+                    h_point = Some((point, r, k));
+                }
+            }
+        }
+    }
+    let (worst_point, rhos, qgp) = h_point.ok_or(StabilityError::InvalidInput {
+        field: "envelope",
+        value: 0.0,
+        allowed: "a non-empty grid",
+    })?;
+    let mut conditions = [ConditionResult {
+        name: "",
+        lhs: 0.0,
+        rhs: 0.0,
+        margin: 0.0,
+        relative_margin: 0.0,
+        holds: false,
+        worst_point,
+    }; 3];
+    for i in 0..3 {
+        let (lhs, rhs, rel, point) = worst[i].ok_or(StabilityError::InvalidInput {
+            field: "envelope",
+            value: 0.0,
+            allowed: "a non-empty grid",
+        })?;
+        conditions[i] = ConditionResult {
+            name: CONDITION_NAMES[i],
+            lhs,
+            rhs,
+            margin: rhs - lhs,
+            relative_margin: rel,
+            holds: all_hold[i],
+            worst_point: point,
+        };
+    }
+    Ok(DirectionReport {
+        direction,
+        conditions,
+        worst_point,
+        h_min,
+        rhos,
+        qgp,
+        q_min,
+        g_min,
+    })
+}
+
+impl fmt::Display for DirectionReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: {}",
+            self.direction,
+            if self.holds() { "HOLDS" } else { "VIOLATED" }
+        )?;
+        writeln!(
+            f,
+            "  {:<34} {:>12} {:>12} {:>12} {:>9}  {:<5} {:>12} {:>12}",
+            "condition", "lhs", "rhs", "margin", "rel", "ok", "pL (Pa)", "xv (m)"
+        )?;
+        for c in &self.conditions {
+            writeln!(
+                f,
+                "  {:<34} {:>12.4e} {:>12.4e} {:>12.4e} {:>9.3} {:<5} {:>12.4e} {:>12.4e}",
+                c.name,
+                c.lhs,
+                c.rhs,
+                c.margin,
+                c.relative_margin,
+                if c.holds { "yes" } else { "NO" },
+                c.worst_point.load_pressure_pa,
+                c.worst_point.spool_m
+            )?;
+        }
+        let r = &self.rhos;
+        let k = &self.qgp;
+        writeln!(
+            f,
+            "  h_min = {:.4e} (control units) at pL = {:.4e} Pa, xv = {:.4e} m",
+            self.h_min, self.worst_point.load_pressure_pa, self.worst_point.spool_m
+        )?;
+        writeln!(
+            f,
+            "  there: ρ1 = {:.4e}, ρ2 = {:.4e}, ρ3 = {:.4e}, ρ4 = {:.4e}; q = {:.4e}, g = {:.4e}, p = {:.4e}",
+            r.rho1, r.rho2, r.rho3, r.rho4, k.q, k.g, k.p
+        )?;
+        write!(
+            f,
+            "  Φ positive definite over the grid (q_min > 0, g_min > 0): {} (q_min = {:.4e}, g_min = {:.4e})",
+            self.q_min > 0.0 && self.g_min > 0.0,
+            self.q_min,
+            self.g_min
+        )
+    }
+}
+
+impl fmt::Display for StabilityReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "Theorem 1, conditions (10), worst case over the envelope"
+        )?;
+        writeln!(f, "{}", self.extension)?;
+        write!(f, "{}", self.retraction)
+    }
+}

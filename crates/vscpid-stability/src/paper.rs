@@ -1,0 +1,53 @@
+//! [`PlantCoefficientModel`] for the paper's model of `vscpid-plant`.
+
+use vscpid_plant::PaperModel;
+
+use crate::envelope::PlantCoefficientModel;
+use crate::error::StabilityError;
+use crate::rho::{Direction, Mechanics, PointCoefficients};
+
+impl PlantCoefficientModel for PaperModel {
+    fn mechanics(&self) -> Mechanics {
+        let s = self.params().spec();
+        Mechanics {
+            mass_kg: s.mass_kg,
+            damping_n_s_per_m: s.viscous_damping_n_s_per_m,
+            stiffness_n_per_m: s.stiffness_n_per_m,
+        }
+    }
+
+    /// Extension uses `xv = |spool_m|`; retraction `xv = −|spool_m|` (at a closed valve the
+    /// plant counts `xv = 0` as extension, so the retraction branch is then evaluated at the
+    /// smallest negative spool and `Kc` set to its limit 0).
+    fn point_coefficients(
+        &self,
+        direction: Direction,
+        load_pressure_pa: f64,
+        spool_m: f64,
+    ) -> Result<PointCoefficients, StabilityError> {
+        let opening = spool_m.abs();
+        let xv = match direction {
+            Direction::Extension => opening,
+            Direction::Retraction => -opening.max(f64::MIN_POSITIVE),
+        };
+        let c = self.coefficients(load_pressure_pa, xv);
+        let matches = matches!(
+            (direction, c.direction),
+            (Direction::Extension, vscpid_plant::Direction::Extension)
+                | (Direction::Retraction, vscpid_plant::Direction::Retraction)
+        );
+        if !matches {
+            return Err(StabilityError::Coefficients {
+                load_pressure_pa,
+                spool_m: xv,
+                reason: format!("plant selected {:?} instead of {direction:?}", c.direction),
+            });
+        }
+        Ok(PointCoefficients {
+            kq_m2_per_s: c.kq,
+            kc_m3_per_s_pa: if opening == 0.0 { 0.0 } else { c.kc },
+            gamma: c.gamma,
+            area_m2: c.area_m2,
+        })
+    }
+}
