@@ -188,6 +188,7 @@ fn frozen_loop_conditions_hold_and_v_decreases_from_rest() {
     // V' computed exactly (vdot_exact) is negative at every such sample.
     let gains = Gains::paper();
     let (lp, qgp, rep) = frozen(gains);
+    println!("{rep}");
     assert!(rep.holds(), "{rep}");
     let st = simulate(&lp, [0.0, 0.0, 0.0], &qgp, 1.0);
     assert!(st.outside > 1000, "{st:?}");
