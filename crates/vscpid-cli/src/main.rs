@@ -1,1 +1,83 @@
-fn main() {}
+//! `vscpid`: reproduce the VSCPID paper, run scenarios, check Theorem 1.
+//!
+//! Commands live one per module under `commands/`; this file only parses the command line and
+//! reports errors (on stderr, with a non-zero exit code).
+
+// Wired into the commands as vscpid-sim and vscpid-stability land.
+#[allow(dead_code)]
+mod atomic;
+mod commands;
+#[allow(dead_code)]
+mod plot;
+#[allow(dead_code)]
+mod progress;
+#[allow(dead_code)]
+mod report;
+#[allow(dead_code)]
+mod verdict;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Simulate and control a valve-controlled asymmetrical hydraulic cylinder and reproduce the
+/// paper "Variable structure compensation PID control of asymmetrical hydraulic cylinder
+/// trajectory tracking" (PID vs VSPID vs VSCPID).
+#[derive(Debug, Parser)]
+#[command(name = "vscpid", version, propagate_version = true)]
+struct Cli {
+    /// Do not show progress bars (they are also hidden when stderr is not a terminal).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+
+    /// What to do.
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The commands. Each variant's arguments live in its module under `commands/`.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Reproduce the paper: 2 experiments × 2 plant models × 3 controllers, with CSVs, metrics,
+    /// Figures 3–6 as SVG, a Theorem 1 check and a verdict on each of the paper's six claims.
+    Reproduce(commands::reproduce::Args),
+    /// Run every controller of a scenario file and write CSVs, metrics, plots and a report.
+    Run(commands::run::Args),
+    /// Print the Theorem 1 (eq. (10)) check of a scenario's VSCPID gains.
+    Stability(commands::stability::Args),
+    /// Print a built-in scenario as complete TOML, or list the built-ins.
+    Scenario(commands::scenario::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ctx = commands::Context { quiet: cli.quiet };
+    let _ = ctx.quiet;
+    let result = match cli.command {
+        Command::Reproduce(args) => commands::reproduce::execute(&ctx, &args),
+        Command::Run(args) => commands::run::execute(&ctx, &args),
+        Command::Stability(args) => commands::stability::execute(&ctx, &args),
+        Command::Scenario(args) => commands::scenario::execute(&ctx, &args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err}");
+            for cause in err.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,14 @@
+//! One module per command. Later commands (`bench`, `montecarlo`, `merge`, `tune`) go here too,
+//! each with an `Args` (clap) and an `execute(&Context, &Args)`.
+
+pub mod reproduce;
+pub mod run;
+pub mod scenario;
+pub mod stability;
+
+/// Options shared by every command.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Context {
+    /// `--quiet`: no progress bars.
+    pub quiet: bool,
+}

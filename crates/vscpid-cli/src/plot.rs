@@ -1,0 +1,307 @@
+//! SVG figures in the style of the paper's Figures 3–6, drawn with `plotters`' SVG backend.
+//!
+//! Text is emitted as SVG `<text>` elements, so no system font library is needed. Each function
+//! returns the SVG document as a string; the caller writes it (atomically) and inlines it in the
+//! HTML report.
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+
+/// One run's recorded signals, in SI units.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// Legend label, e.g. `VSCPID`.
+    pub label: String,
+    /// Sample times (s).
+    pub time_s: Vec<f64>,
+    /// Reference position `x1d` (m).
+    pub reference_m: Vec<f64>,
+    /// Piston position `y` (m).
+    pub position_m: Vec<f64>,
+    /// Applied control output `u` (controller units).
+    pub control: Vec<f64>,
+}
+
+impl Trace {
+    /// Tracking error `e1 = y - x1d` (m).
+    pub fn error_m(&self) -> Vec<f64> {
+        self.position_m
+            .iter()
+            .zip(&self.reference_m)
+            .map(|(y, r)| y - r)
+            .collect()
+    }
+}
+
+/// Figure size in pixels.
+const PANEL_W: u32 = 900;
+const PANEL_H: u32 = 260;
+/// At most this many points per drawn series (min/max decimation keeps chattering visible).
+const MAX_POINTS: usize = 3000;
+
+const COLORS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+/// Reduces `(x, y)` to at most about `max` points, keeping each bucket's min and max in order.
+pub fn decimate(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n <= max || max < 4 {
+        return x.iter().zip(y).map(|(a, b)| (*a, *b)).collect();
+    }
+    let buckets = max / 2;
+    let mut out = Vec::with_capacity(buckets * 2 + 1);
+    for b in 0..buckets {
+        let lo = b * n / buckets;
+        let hi = ((b + 1) * n / buckets).max(lo + 1);
+        let (mut imin, mut imax) = (lo, lo);
+        for i in lo..hi {
+            if y[i] < y[imin] {
+                imin = i;
+            }
+            if y[i] > y[imax] {
+                imax = i;
+            }
+        }
+        let (i0, i1) = if imin <= imax {
+            (imin, imax)
+        } else {
+            (imax, imin)
+        };
+        out.push((x[i0], y[i0]));
+        if i1 != i0 {
+            out.push((x[i1], y[i1]));
+        }
+    }
+    out
+}
+
+/// Finite range of the values, padded by 5 %, never empty.
+fn range<'a>(series: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in series.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else {
+        0.5 * lo.abs().max(1e-3)
+    };
+    (lo - pad, hi + pad)
+}
+
+fn time_range(traces: &[Trace]) -> (f64, f64) {
+    let (lo, hi) = range(traces.iter().flat_map(|t| t.time_s.iter()));
+    // Time axes start and end on the data, no padding needed but harmless.
+    (lo.max(0.0), hi)
+}
+
+fn finite_points(x: &[f64], y: &[f64], scale: f64) -> Vec<(f64, f64)> {
+    let ys: Vec<f64> = y.iter().map(|v| v * scale).collect();
+    decimate(x, &ys, MAX_POINTS)
+        .into_iter()
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .collect()
+}
+
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("plotting failed: {e}")
+}
+
+/// Reference and position of each run, one panel per run (Figures 3 and 5).
+pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let n = traces.len().max(1);
+        let root = SVGBackend::with_string(&mut svg, (PANEL_W, PANEL_H * n as u32 + 40))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 20).into_font())
+            .map_err(err)?;
+        let (t0, t1) = time_range(traces);
+        let panels = root.split_evenly((n, 1));
+        for (i, (trace, area)) in traces.iter().zip(panels.iter()).enumerate() {
+            let (y0, y1) = range(trace.reference_m.iter().chain(trace.position_m.iter()));
+            let mut chart = ChartBuilder::on(area)
+                .caption(&trace.label, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(t0..t1, (y0 * 1e3)..(y1 * 1e3))
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc("position [mm]")
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, &trace.reference_m, 1e3),
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("reference x1d")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, &trace.position_m, 1e3),
+                    color.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(format!("position y ({})", trace.label))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// Overlaid signals of several runs on one axis.
+fn overlay(
+    title: &str,
+    traces: &[Trace],
+    y_desc: &str,
+    scale: f64,
+    signal: impl Fn(&Trace) -> Vec<f64>,
+) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (PANEL_W, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let signals: Vec<Vec<f64>> = traces.iter().map(&signal).collect();
+        let (t0, t1) = time_range(traces);
+        let (y0, y1) = range(signals.iter().flat_map(|s| s.iter()));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(t0..t1, (y0 * scale)..(y1 * scale))
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("time [s]")
+            .y_desc(y_desc)
+            .draw()
+            .map_err(err)?;
+        for (i, (trace, s)) in traces.iter().zip(&signals).enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, s, scale),
+                    color.stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(trace.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// Tracking errors of each run, overlaid (Figures 4 and 6).
+pub fn errors(title: &str, traces: &[Trace]) -> Result<String> {
+    overlay(
+        title,
+        traces,
+        "error e1 = y - x1d [mm]",
+        1e3,
+        Trace::error_m,
+    )
+}
+
+/// Control outputs of each run, overlaid.
+pub fn control(title: &str, traces: &[Trace], unit: &str) -> Result<String> {
+    overlay(
+        title,
+        traces,
+        &format!("control output u [{unit}]"),
+        1.0,
+        |t| t.control.clone(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace(label: &str) -> Trace {
+        let time_s: Vec<f64> = (0..2001).map(|i| i as f64 * 1e-3).collect();
+        let reference_m: Vec<f64> = time_s
+            .iter()
+            .map(|t| 0.05 * (2.0 * std::f64::consts::PI * t).sin())
+            .collect();
+        let position_m = reference_m.iter().map(|r| r * 0.98).collect();
+        let control = time_s.iter().map(|t| t.cos()).collect();
+        Trace {
+            label: label.into(),
+            time_s,
+            reference_m,
+            position_m,
+            control,
+        }
+    }
+
+    #[test]
+    fn svgs_contain_axis_labels_as_text() {
+        let t = [trace("PID"), trace("VSCPID")];
+        let s = trajectories("Fig. 5", &t).unwrap();
+        assert!(s.starts_with("<svg"));
+        assert!(s.contains("<text"));
+        assert!(s.contains("time [s]"));
+        assert!(s.contains("position [mm]"));
+        assert!(s.contains("VSCPID"));
+        let e = errors("Fig. 6", &t).unwrap();
+        assert!(e.contains("error e1 = y - x1d [mm]"));
+        let c = control("u", &t, "mm").unwrap();
+        assert!(c.contains("control output u [mm]"));
+    }
+
+    #[test]
+    fn non_finite_and_empty_data_do_not_panic() {
+        let mut t = trace("bad");
+        t.position_m[100] = f64::NAN;
+        t.position_m[101] = f64::INFINITY;
+        assert!(errors("x", &[t]).is_ok());
+        assert!(trajectories("x", &[Trace::default()]).is_ok());
+    }
+
+    #[test]
+    fn decimation_keeps_extremes_and_bounds_size() {
+        let x: Vec<f64> = (0..100_000).map(f64::from).collect();
+        let mut y = vec![0.0; 100_000];
+        y[54_321] = 7.0;
+        y[12_345] = -3.0;
+        let d = decimate(&x, &y, 1000);
+        assert!(d.len() <= 1001);
+        assert!(d.iter().any(|p| p.1 == 7.0));
+        assert!(d.iter().any(|p| p.1 == -3.0));
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+}

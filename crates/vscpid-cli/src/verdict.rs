@@ -1,0 +1,796 @@
+//! Verdicts on the paper's six claims, computed from the metrics of the 12 reproduction runs.
+//!
+//! One function per claim ([`claim1`] … [`claim6`]), each with its rule as a constant string
+//! that the report prints verbatim. A claim is a list of pairwise comparisons ("checks"); it
+//! *holds* when every check passes, is *partly* true when some do, and *does not hold* when none
+//! do.
+//!
+//! Conventions, applied by [`better`]:
+//! * a run that diverged or faulted ([`RunOutcome::Failed`]) loses every comparison it is in;
+//! * a metric that was never reached (e.g. a settling time for a run that never settles) is
+//!   `+inf` and loses against any finite value; `NaN` (undefined) never wins;
+//! * error-like metrics are compared by absolute value.
+
+use std::fmt;
+
+/// The controllers compared by the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Law {
+    /// Traditional PID, gains (24).
+    Pid,
+    /// Variable structure PID, eq. (26).
+    Vspid,
+    /// Variable structure compensation PID, eq. (8).
+    Vscpid,
+}
+
+impl Law {
+    /// All three, in the paper's order.
+    pub const ALL: [Law; 3] = [Law::Pid, Law::Vspid, Law::Vscpid];
+
+    /// The lower-case identifier used in file names and scenarios.
+    pub fn id(self) -> &'static str {
+        match self {
+            Law::Pid => "pid",
+            Law::Vspid => "vspid",
+            Law::Vscpid => "vscpid",
+        }
+    }
+
+    /// The display name.
+    pub fn label(self) -> &'static str {
+        match self {
+            Law::Pid => "PID",
+            Law::Vspid => "VSPID",
+            Law::Vscpid => "VSCPID",
+        }
+    }
+}
+
+/// The subset of a run's metrics the verdicts use (SI units: m, s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunMetrics {
+    /// Root-mean-square tracking error (m).
+    pub rmse_m: f64,
+    /// 2 % settling time (s); `+inf` when never settled.
+    pub settling_time_s: f64,
+    /// Steady-state error (m), signed.
+    pub steady_state_error_m: f64,
+    /// Peak |e| after the disturbance step (m).
+    pub disturbance_peak_error_m: f64,
+    /// Time from the disturbance step until |e| is back in band (s); `+inf` when never.
+    pub disturbance_recovery_time_s: f64,
+    /// Phase lag of the position behind a sinusoidal reference (s or deg; compared by |·|).
+    pub phase_lag: f64,
+    /// Error roughness near motion reversals (dimensionless index).
+    pub reversal_roughness: f64,
+    /// max |e| while extending (m).
+    pub max_abs_error_extension_m: f64,
+    /// max |e| while retracting (m).
+    pub max_abs_error_retraction_m: f64,
+}
+
+impl RunMetrics {
+    /// `max/min` of the extension and retraction max|e|; 1 means symmetric tracking.
+    pub fn extension_retraction_ratio(&self) -> f64 {
+        let a = self.max_abs_error_extension_m.abs();
+        let b = self.max_abs_error_retraction_m.abs();
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        if lo > 0.0 {
+            hi / lo
+        } else if hi > 0.0 {
+            f64::INFINITY
+        } else {
+            1.0
+        }
+    }
+}
+
+/// One run's outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunOutcome {
+    /// The run finished; its metrics.
+    Ok(RunMetrics),
+    /// The run diverged or faulted; the reason.
+    Failed(String),
+}
+
+impl RunOutcome {
+    fn metrics(&self) -> Option<&RunMetrics> {
+        match self {
+            RunOutcome::Ok(m) => Some(m),
+            RunOutcome::Failed(_) => None,
+        }
+    }
+}
+
+/// The three runs of one experiment on one model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExperimentRuns {
+    /// PID run.
+    pub pid: RunOutcome,
+    /// VSPID run.
+    pub vspid: RunOutcome,
+    /// VSCPID run.
+    pub vscpid: RunOutcome,
+    /// Height of the reference step (m), for claim 2's 1 % threshold (static only).
+    pub setpoint_height_m: f64,
+}
+
+impl ExperimentRuns {
+    /// The run of `law`.
+    pub fn get(&self, law: Law) -> &RunOutcome {
+        match law {
+            Law::Pid => &self.pid,
+            Law::Vspid => &self.vspid,
+            Law::Vscpid => &self.vscpid,
+        }
+    }
+}
+
+/// A verdict on one claim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Every check passes.
+    Holds,
+    /// Some, not all, checks pass.
+    Partly,
+    /// No check passes.
+    DoesNotHold,
+}
+
+impl Verdict {
+    /// From the number of passed checks out of `total`.
+    pub fn from_counts(passed: usize, total: usize) -> Self {
+        if total > 0 && passed == total {
+            Verdict::Holds
+        } else if passed > 0 {
+            Verdict::Partly
+        } else {
+            Verdict::DoesNotHold
+        }
+    }
+}
+
+impl fmt::Display for Verdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Verdict::Holds => "holds",
+            Verdict::Partly => "partly",
+            Verdict::DoesNotHold => "does not hold",
+        })
+    }
+}
+
+/// One comparison with the numbers that decide it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// E.g. `static disturbance peak |e|: VSPID 0.12 mm < PID 0.80 mm`.
+    pub description: String,
+    /// Whether it passed.
+    pub passed: bool,
+}
+
+/// The verdict on one claim for one model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClaimOutcome {
+    /// 1..=6.
+    pub number: u8,
+    /// Short title.
+    pub title: &'static str,
+    /// The rule, as printed in the report.
+    pub rule: &'static str,
+    /// The verdict.
+    pub verdict: Verdict,
+    /// The comparisons.
+    pub checks: Vec<Check>,
+    /// Notes, e.g. which runs failed.
+    pub notes: Vec<String>,
+}
+
+/// How a metric is shown in a check's description.
+#[derive(Clone, Copy)]
+enum Unit {
+    /// Metres shown as millimetres.
+    Mm,
+    /// Seconds.
+    S,
+    /// Plain number.
+    Plain,
+}
+
+fn show(v: Option<f64>, unit: Unit) -> String {
+    match v {
+        None => "FAILED".to_string(),
+        Some(x) if x.is_infinite() => "never".to_string(),
+        Some(x) if x.is_nan() => "n/a".to_string(),
+        Some(x) => match unit {
+            Unit::Mm => format!("{:.4} mm", x * 1e3),
+            Unit::S => format!("{x:.4} s"),
+            Unit::Plain => format!("{x:.4}"),
+        },
+    }
+}
+
+/// `true` when `a * factor < b`: `a` wins. `None` is a failed run (loses everything); a non-finite
+/// value never wins and loses against any finite one.
+pub fn better(a: Option<f64>, b: Option<f64>, factor: f64) -> bool {
+    match (a, b) {
+        (None, _) => false,
+        (Some(_), None) => true,
+        (Some(a), Some(b)) => {
+            if !a.is_finite() {
+                false
+            } else if !b.is_finite() {
+                true
+            } else {
+                a * factor < b
+            }
+        }
+    }
+}
+
+/// The comparisons of one claim, being built.
+struct Builder<'a> {
+    runs: &'a [&'a ExperimentRuns],
+    checks: Vec<Check>,
+}
+
+impl<'a> Builder<'a> {
+    fn new(runs: &'a [&'a ExperimentRuns]) -> Self {
+        Self {
+            runs,
+            checks: Vec::new(),
+        }
+    }
+
+    /// Adds "`winner`'s metric × factor < `loser`'s" on experiment `exp` (index into `runs`).
+    #[allow(clippy::too_many_arguments)]
+    fn compare(
+        &mut self,
+        exp: usize,
+        label: &str,
+        metric: fn(&RunMetrics) -> f64,
+        unit: Unit,
+        winner: Law,
+        loser: Law,
+        factor: f64,
+    ) {
+        let a = self.runs[exp].get(winner).metrics().map(metric);
+        let b = self.runs[exp].get(loser).metrics().map(metric);
+        let passed = better(a, b, factor);
+        let op = if passed { "<" } else { "not <" };
+        let lhs = if factor == 1.0 {
+            format!("{} {}", winner.label(), show(a, unit))
+        } else {
+            format!("{factor:.3} × {} {}", winner.label(), show(a, unit))
+        };
+        self.checks.push(Check {
+            description: format!("{label}: {lhs} {op} {} {}", loser.label(), show(b, unit)),
+            passed,
+        });
+    }
+
+    fn finish(
+        self,
+        number: u8,
+        title: &'static str,
+        rule: &'static str,
+        laws: &[Law],
+    ) -> ClaimOutcome {
+        let passed = self.checks.iter().filter(|c| c.passed).count();
+        let mut notes = Vec::new();
+        for runs in self.runs {
+            for &law in laws {
+                if let RunOutcome::Failed(why) = runs.get(law) {
+                    let note = format!(
+                        "{} diverged or faulted ({why}): it counts as losing every comparison",
+                        law.label()
+                    );
+                    if !notes.contains(&note) {
+                        notes.push(note);
+                    }
+                }
+            }
+        }
+        ClaimOutcome {
+            number,
+            title,
+            rule,
+            verdict: Verdict::from_counts(passed, self.checks.len()),
+            checks: self.checks,
+            notes,
+        }
+    }
+}
+
+/// Rule of claim 1.
+pub const RULE1: &str = "Static experiment. PID's disturbance peak |e| and its recovery time must \
+both exceed those of VSPID and of VSCPID (4 comparisons). All 4 → holds; some → partly; none → \
+does not hold.";
+
+/// Claim 1: static disturbance rejection.
+pub fn claim1(stat: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [stat];
+    let mut b = Builder::new(&runs);
+    for law in [Law::Vspid, Law::Vscpid] {
+        b.compare(
+            0,
+            "static disturbance peak |e|",
+            |m| m.disturbance_peak_error_m.abs(),
+            Unit::Mm,
+            law,
+            Law::Pid,
+            1.0,
+        );
+        b.compare(
+            0,
+            "static disturbance recovery time",
+            |m| m.disturbance_recovery_time_s,
+            Unit::S,
+            law,
+            Law::Pid,
+            1.0,
+        );
+    }
+    b.finish(
+        1,
+        "Static: PID is hit by the disturbance, VSPID and VSCPID reject it",
+        RULE1,
+        &Law::ALL,
+    )
+}
+
+/// Rule of claim 2.
+pub const RULE2: &str = "Static experiment. |sse(VSPID)| > 1 % of the set-point height, and \
+|sse(VSPID)| > 2 × |sse(VSCPID)| (2 conditions). Both → holds; one → partly; none → does not \
+hold. A failed VSPID run counts as keeping an error, a failed VSCPID run as losing.";
+
+/// Claim 2: VSPID keeps a steady-state error.
+pub fn claim2(stat: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [stat];
+    let mut b = Builder::new(&runs);
+    let sse = |m: &RunMetrics| m.steady_state_error_m.abs();
+    let v = stat.vspid.metrics().map(sse);
+    let threshold = 0.01 * stat.setpoint_height_m.abs();
+    // VSPID "wins" this check by having the larger error; a failed VSPID run keeps an error.
+    let passed = match v {
+        None => true,
+        Some(x) => x.is_infinite() || x > threshold,
+    };
+    b.checks.push(Check {
+        description: format!(
+            "static |sse|: VSPID {} {} 1 % of set-point height {}",
+            show(v, Unit::Mm),
+            if passed { ">" } else { "not >" },
+            show(Some(threshold), Unit::Mm)
+        ),
+        passed,
+    });
+    b.compare(
+        0,
+        "static |sse|",
+        sse,
+        Unit::Mm,
+        Law::Vscpid,
+        Law::Vspid,
+        2.0,
+    );
+    b.finish(
+        2,
+        "Static: VSPID keeps a steady-state error",
+        RULE2,
+        &[Law::Vspid, Law::Vscpid],
+    )
+}
+
+/// Rule of claim 3.
+pub const RULE3: &str = "Static experiment. 2 % settling time of VSPID < PID's, and of VSCPID < \
+PID's (2 comparisons; never settled = +inf). Both → holds; one → partly; none → does not hold.";
+
+/// Claim 3: the nonlinear laws converge faster than PID.
+pub fn claim3(stat: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [stat];
+    let mut b = Builder::new(&runs);
+    for law in [Law::Vspid, Law::Vscpid] {
+        b.compare(
+            0,
+            "static settling time (2 %)",
+            |m| m.settling_time_s,
+            Unit::S,
+            law,
+            Law::Pid,
+            1.0,
+        );
+    }
+    b.finish(
+        3,
+        "The nonlinear laws converge faster than PID",
+        RULE3,
+        &Law::ALL,
+    )
+}
+
+/// Rule of claim 4.
+pub const RULE4: &str = "Dynamic experiment. |phase lag(VSCPID)| < |phase lag| of PID and of \
+VSPID, and RMSE(VSCPID) < RMSE of PID and of VSPID (4 comparisons). All → holds; some → partly; \
+none → does not hold.";
+
+/// Claim 4: dynamic phase lag and tracking error.
+pub fn claim4(dynamic: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [dynamic];
+    let mut b = Builder::new(&runs);
+    for other in [Law::Pid, Law::Vspid] {
+        b.compare(
+            0,
+            "dynamic |phase lag|",
+            |m| m.phase_lag.abs(),
+            Unit::Plain,
+            Law::Vscpid,
+            other,
+            1.0,
+        );
+    }
+    for other in [Law::Pid, Law::Vspid] {
+        b.compare(
+            0,
+            "dynamic RMSE",
+            |m| m.rmse_m,
+            Unit::Mm,
+            Law::Vscpid,
+            other,
+            1.0,
+        );
+    }
+    b.finish(
+        4,
+        "Dynamic: PID and VSPID lag more than VSCPID; VSCPID's error is smallest",
+        RULE4,
+        &Law::ALL,
+    )
+}
+
+/// Rule of claim 5.
+pub const RULE5: &str = "Dynamic experiment. VSCPID's reversal roughness index < that of PID and \
+of VSPID, and |ratio − 1| of VSCPID < that of PID and of VSPID, where ratio = max/min of the \
+extension and retraction max|e| (4 comparisons). All → holds; some → partly; none → does not \
+hold.";
+
+/// Claim 5: errors jitter at the extend→retract change except for VSCPID.
+pub fn claim5(dynamic: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [dynamic];
+    let mut b = Builder::new(&runs);
+    for other in [Law::Pid, Law::Vspid] {
+        b.compare(
+            0,
+            "dynamic reversal roughness",
+            |m| m.reversal_roughness.abs(),
+            Unit::Plain,
+            Law::Vscpid,
+            other,
+            1.0,
+        );
+    }
+    for other in [Law::Pid, Law::Vspid] {
+        b.compare(
+            0,
+            "dynamic |ext/retr max|e| ratio − 1|",
+            |m| (m.extension_retraction_ratio() - 1.0).abs(),
+            Unit::Plain,
+            Law::Vscpid,
+            other,
+            1.0,
+        );
+    }
+    b.finish(
+        5,
+        "Dynamic: PID and VSPID jitter at the extend→retract change, VSCPID stays consistent",
+        RULE5,
+        &Law::ALL,
+    )
+}
+
+/// Rule of claim 6.
+pub const RULE6: &str = "Both experiments. RMSE(VSCPID) < RMSE of PID and of VSPID in the static \
+and in the dynamic experiment (4); static settling time(VSCPID) ≤ 1.05 × that of PID and of VSPID \
+(2); static disturbance peak |e| of VSCPID < that of PID and of VSPID (2): 8 comparisons. All → \
+holds; some → partly; none → does not hold.";
+
+/// Claim 6: summary — smallest errors, no slower, robust.
+pub fn claim6(stat: &ExperimentRuns, dynamic: &ExperimentRuns) -> ClaimOutcome {
+    let runs = [stat, dynamic];
+    let mut b = Builder::new(&runs);
+    for (i, name) in [(0, "static RMSE"), (1, "dynamic RMSE")] {
+        for other in [Law::Pid, Law::Vspid] {
+            b.compare(i, name, |m| m.rmse_m, Unit::Mm, Law::Vscpid, other, 1.0);
+        }
+    }
+    for other in [Law::Pid, Law::Vspid] {
+        // "≤ 1.05 × other" is "VSCPID / 1.05 < other" up to equality at the boundary.
+        b.compare(
+            0,
+            "static settling time (2 %), 5 % tolerance",
+            |m| m.settling_time_s,
+            Unit::S,
+            Law::Vscpid,
+            other,
+            1.0 / 1.05,
+        );
+    }
+    for other in [Law::Pid, Law::Vspid] {
+        b.compare(
+            0,
+            "static disturbance peak |e|",
+            |m| m.disturbance_peak_error_m.abs(),
+            Unit::Mm,
+            Law::Vscpid,
+            other,
+            1.0,
+        );
+    }
+    b.finish(
+        6,
+        "Summary: VSCPID has the smallest errors, converges no slower, and is robust",
+        RULE6,
+        &Law::ALL,
+    )
+}
+
+/// All six claims for one model.
+pub fn all_claims(stat: &ExperimentRuns, dynamic: &ExperimentRuns) -> Vec<ClaimOutcome> {
+    vec![
+        claim1(stat),
+        claim2(stat),
+        claim3(stat),
+        claim4(dynamic),
+        claim5(dynamic),
+        claim6(stat, dynamic),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A neutral run: every metric 1 (m or s), symmetric extension/retraction.
+    fn base() -> RunMetrics {
+        RunMetrics {
+            rmse_m: 1e-3,
+            settling_time_s: 0.5,
+            steady_state_error_m: 0.0,
+            disturbance_peak_error_m: 1e-3,
+            disturbance_recovery_time_s: 0.2,
+            phase_lag: 5.0,
+            reversal_roughness: 1.0,
+            max_abs_error_extension_m: 1e-3,
+            max_abs_error_retraction_m: 1e-3,
+        }
+    }
+
+    fn table(pid: RunMetrics, vspid: RunMetrics, vscpid: RunMetrics) -> ExperimentRuns {
+        ExperimentRuns {
+            pid: RunOutcome::Ok(pid),
+            vspid: RunOutcome::Ok(vspid),
+            vscpid: RunOutcome::Ok(vscpid),
+            setpoint_height_m: 0.05,
+        }
+    }
+
+    fn with(f: impl FnOnce(&mut RunMetrics)) -> RunMetrics {
+        let mut m = base();
+        f(&mut m);
+        m
+    }
+
+    #[test]
+    fn verdict_from_counts() {
+        assert_eq!(Verdict::from_counts(4, 4), Verdict::Holds);
+        assert_eq!(Verdict::from_counts(1, 4), Verdict::Partly);
+        assert_eq!(Verdict::from_counts(0, 4), Verdict::DoesNotHold);
+        assert_eq!(Verdict::from_counts(0, 0), Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn better_handles_failures_and_non_finite() {
+        assert!(better(Some(1.0), Some(2.0), 1.0));
+        assert!(!better(Some(2.0), Some(1.0), 1.0));
+        assert!(!better(Some(1.0), Some(1.0), 1.0));
+        assert!(better(Some(1.0), None, 1.0));
+        assert!(!better(None, Some(1.0), 1.0));
+        assert!(!better(None, None, 1.0));
+        assert!(better(Some(1.0), Some(f64::INFINITY), 1.0));
+        assert!(!better(Some(f64::INFINITY), Some(f64::INFINITY), 1.0));
+        assert!(!better(Some(f64::NAN), Some(1.0), 1.0));
+        assert!(better(Some(1.0), Some(f64::NAN), 1.0));
+        assert!(better(Some(1.0), Some(2.5), 2.0));
+        assert!(!better(Some(1.0), Some(1.5), 2.0));
+    }
+
+    #[test]
+    fn claim1_holds_partly_and_not() {
+        let pid_bad = with(|m| {
+            m.disturbance_peak_error_m = 5e-3;
+            m.disturbance_recovery_time_s = 1.0;
+        });
+        let c = claim1(&table(pid_bad, base(), base()));
+        assert_eq!(c.verdict, Verdict::Holds);
+        assert_eq!(c.checks.len(), 4);
+        // PID's peak is worse but it recovers as fast: 2 of 4.
+        let pid_peak_only = with(|m| m.disturbance_peak_error_m = 5e-3);
+        assert_eq!(
+            claim1(&table(pid_peak_only, base(), base())).verdict,
+            Verdict::Partly
+        );
+        // PID best everywhere.
+        let good = with(|m| {
+            m.disturbance_peak_error_m = 1e-4;
+            m.disturbance_recovery_time_s = 0.01;
+        });
+        assert_eq!(
+            claim1(&table(good, base(), base())).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn claim1_failed_pid_loses_every_comparison() {
+        let mut t = table(base(), base(), base());
+        t.pid = RunOutcome::Failed("diverged at t = 0.3 s".into());
+        let c = claim1(&t);
+        assert_eq!(c.verdict, Verdict::Holds);
+        assert_eq!(c.notes.len(), 1);
+        assert!(c.notes[0].contains("PID"));
+        t.vscpid = RunOutcome::Failed("fault".into());
+        assert_eq!(claim1(&t).verdict, Verdict::Partly);
+    }
+
+    #[test]
+    fn claim2_cases() {
+        // height 50 mm -> threshold 0.5 mm
+        let v = with(|m| m.steady_state_error_m = -1e-3);
+        let c = with(|m| m.steady_state_error_m = 1e-4);
+        assert_eq!(claim2(&table(base(), v, c)).verdict, Verdict::Holds);
+        // VSPID's error above 1 % but VSCPID's as large: partly.
+        let c_big = with(|m| m.steady_state_error_m = 8e-4);
+        assert_eq!(claim2(&table(base(), v, c_big)).verdict, Verdict::Partly);
+        // VSPID error tiny (below 1 %) but > 2× VSCPID's: partly.
+        let v_small = with(|m| m.steady_state_error_m = 1e-4);
+        let c_tiny = with(|m| m.steady_state_error_m = 1e-5);
+        assert_eq!(
+            claim2(&table(base(), v_small, c_tiny)).verdict,
+            Verdict::Partly
+        );
+        // Both zero: does not hold.
+        assert_eq!(
+            claim2(&table(base(), base(), base())).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn claim3_cases() {
+        let slow = with(|m| m.settling_time_s = 1.5);
+        let fast = with(|m| m.settling_time_s = 0.3);
+        assert_eq!(claim3(&table(slow, fast, fast)).verdict, Verdict::Holds);
+        assert_eq!(claim3(&table(slow, slow, fast)).verdict, Verdict::Partly);
+        assert_eq!(
+            claim3(&table(fast, slow, slow)).verdict,
+            Verdict::DoesNotHold
+        );
+        let never = with(|m| m.settling_time_s = f64::INFINITY);
+        assert_eq!(claim3(&table(never, fast, never)).verdict, Verdict::Partly);
+    }
+
+    #[test]
+    fn claim4_cases() {
+        let lag = with(|m| {
+            m.phase_lag = -10.0;
+            m.rmse_m = 2e-3;
+        });
+        let good = with(|m| {
+            m.phase_lag = 1.0;
+            m.rmse_m = 5e-4;
+        });
+        assert_eq!(claim4(&table(lag, lag, good)).verdict, Verdict::Holds);
+        let small_lag_big_rmse = with(|m| {
+            m.phase_lag = 1.0;
+            m.rmse_m = 5e-3;
+        });
+        assert_eq!(
+            claim4(&table(lag, lag, small_lag_big_rmse)).verdict,
+            Verdict::Partly
+        );
+        assert_eq!(
+            claim4(&table(good, good, lag)).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn claim5_cases() {
+        let rough = with(|m| {
+            m.reversal_roughness = 3.0;
+            m.max_abs_error_retraction_m = 3e-3;
+        });
+        let smooth = with(|m| {
+            m.reversal_roughness = 0.5;
+            m.max_abs_error_retraction_m = 1.1e-3;
+        });
+        assert_eq!(claim5(&table(rough, rough, smooth)).verdict, Verdict::Holds);
+        let smooth_but_asym = with(|m| {
+            m.reversal_roughness = 0.5;
+            m.max_abs_error_extension_m = 1e-4;
+        });
+        assert_eq!(
+            claim5(&table(rough, rough, smooth_but_asym)).verdict,
+            Verdict::Partly
+        );
+        assert_eq!(
+            claim5(&table(smooth, smooth, rough)).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn ratio_is_symmetric_and_handles_zero() {
+        let m = with(|m| {
+            m.max_abs_error_extension_m = 2.0;
+            m.max_abs_error_retraction_m = 1.0;
+        });
+        assert_eq!(m.extension_retraction_ratio(), 2.0);
+        let m = with(|m| {
+            m.max_abs_error_extension_m = 1.0;
+            m.max_abs_error_retraction_m = 2.0;
+        });
+        assert_eq!(m.extension_retraction_ratio(), 2.0);
+        let m = with(|m| {
+            m.max_abs_error_extension_m = 0.0;
+            m.max_abs_error_retraction_m = 0.0;
+        });
+        assert_eq!(m.extension_retraction_ratio(), 1.0);
+    }
+
+    #[test]
+    fn claim6_tolerance_and_counts() {
+        let worse = with(|m| {
+            m.rmse_m = 2e-3;
+            m.disturbance_peak_error_m = 2e-3;
+            m.settling_time_s = 0.5;
+        });
+        // VSCPID settles 4 % slower than the others: within the 5 % tolerance.
+        let best = with(|m| {
+            m.rmse_m = 1e-3;
+            m.disturbance_peak_error_m = 1e-3;
+            m.settling_time_s = 0.52;
+        });
+        let s = table(worse, worse, best);
+        let c = claim6(&s, &s);
+        assert_eq!(c.checks.len(), 8);
+        assert_eq!(c.verdict, Verdict::Holds);
+        // 10 % slower: the two settling checks fail.
+        let slow = with(|m| {
+            m.rmse_m = 1e-3;
+            m.disturbance_peak_error_m = 1e-3;
+            m.settling_time_s = 0.55;
+        });
+        let s = table(worse, worse, slow);
+        let c = claim6(&s, &s);
+        assert_eq!(c.verdict, Verdict::Partly);
+        assert_eq!(c.checks.iter().filter(|c| !c.passed).count(), 2);
+        // VSCPID failed: loses all.
+        let mut s = table(worse, worse, best);
+        s.vscpid = RunOutcome::Failed("NaN".into());
+        assert_eq!(claim6(&s, &s).verdict, Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn all_claims_are_six_with_rules() {
+        let t = table(base(), base(), base());
+        let all = all_claims(&t, &t);
+        assert_eq!(all.len(), 6);
+        for (i, c) in all.iter().enumerate() {
+            assert_eq!(c.number as usize, i + 1);
+            assert!(!c.rule.is_empty());
+        }
+    }
+}
