@@ -1,0 +1,82 @@
+//! One plant derivative evaluation and one RK4 step, for each model.
+//!
+//! The state cycles through a few operating points (both spool signs, so both branches of the
+//! paper model), held fixed per iteration; the RK4 step is 10 µs (the default substep).
+
+// `criterion_group!` generates an undocumented public function.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use vscpid_bench::{paper_model, Held};
+use vscpid_ode::rk4_step;
+use vscpid_plant::{Plant, PlantInput};
+
+fn inputs() -> [PlantInput; 4] {
+    let mk = |u: f64, fl: f64| PlantInput {
+        spool_command_m: u,
+        load_force_n: fl,
+        load_force_rate_n_per_s: 0.0,
+    };
+    [
+        mk(1.0e-3, 0.0),
+        mk(-1.0e-3, 0.0),
+        mk(2.0e-4, 500.0),
+        mk(-5.0e-4, 500.0),
+    ]
+}
+
+fn bench_model<P: Plant<N>, const N: usize>(c: &mut Criterion, plant: &P, states: &[[f64; N]; 4]) {
+    let ins = inputs();
+    let mut g = c.benchmark_group(format!("plant_{}", plant.name()));
+    let mut i = 0usize;
+    g.bench_function("derivatives", |b| {
+        b.iter(|| {
+            i = (i + 1) & 3;
+            let mut dx = [0.0; N];
+            plant.derivatives(
+                black_box(0.0),
+                black_box(&states[i]),
+                black_box(&ins[i]),
+                &mut dx,
+            );
+            black_box(dx)
+        })
+    });
+    g.bench_function("rk4_step_10us", |b| {
+        b.iter(|| {
+            i = (i + 1) & 3;
+            let sys = Held {
+                plant,
+                input: ins[i],
+            };
+            let mut x = states[i];
+            rk4_step(&sys, black_box(0.0), black_box(1.0e-5), &mut x);
+            black_box(x)
+        })
+    });
+    g.finish();
+}
+
+fn bench_plants(c: &mut Criterion) {
+    let paper = paper_model();
+    let s = [
+        [0.0, 0.0, 0.0],
+        [0.01, 0.05, 1.0],
+        [-0.02, -0.1, -3.0],
+        [0.03, 0.2, 0.5],
+    ];
+    bench_model(c, &paper, &s);
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_millis(700));
+    targets = bench_plants
+}
+criterion_main!(benches);
