@@ -11,7 +11,11 @@ fn model(spec: PaperParamsSpec) -> PaperModel {
 
 /// Eq. (23) with `B = K = 0`, so that a constant spool gives a steady velocity at `pL = 0`.
 fn frictionless() -> PaperParamsSpec {
-    PaperParamsSpec { viscous_damping_n_s_per_m: 0.0, stiffness_n_per_m: 0.0, ..PaperParamsSpec::paper_eq23() }
+    PaperParamsSpec {
+        viscous_damping_n_s_per_m: 0.0,
+        stiffness_n_per_m: 0.0,
+        ..PaperParamsSpec::paper_eq23()
+    }
 }
 
 const PS: f64 = 7.0e6;
@@ -111,7 +115,14 @@ fn load_pressure_follows_the_direction_force_balance() {
     let f = 100.0 * 3.0 + 340.0 * 0.2 + 1000.0 * 0.01 + fl;
     assert!(rel(m.load_pressure(&x, fl, Direction::Extension), f / A1) < 1e-14);
     assert!(rel(m.load_pressure(&x, fl, Direction::Retraction), -f / A2) < 1e-14);
-    let out = m.outputs(&x, &PlantInput { spool_command_m: -1e-3, load_force_n: fl, ..Default::default() });
+    let out = m.outputs(
+        &x,
+        &PlantInput {
+            spool_command_m: -1e-3,
+            load_force_n: fl,
+            ..Default::default()
+        },
+    );
     assert!(rel(out.load_pressure_pa, -f / A2) < 1e-14);
     let (p1, p2) = (out.cap_pressure_pa.unwrap(), out.rod_pressure_pa.unwrap());
     assert!((p2 - p1 / 0.75 - out.load_pressure_pa).abs() < 1e-6);
@@ -142,11 +153,34 @@ fn steady_velocity_and_speed_ratio() {
     let n3 = n.powi(3);
     let xv = 0.5e-3;
     let mut ext = m.rest_state(0.0, 0.0);
-    rk4(&m, &mut ext, &PlantInput { spool_command_m: xv, ..Default::default() }, 1e-5, 0.4);
+    rk4(
+        &m,
+        &mut ext,
+        &PlantInput {
+            spool_command_m: xv,
+            ..Default::default()
+        },
+        1e-5,
+        0.4,
+    );
     let kq = CDW * (2.0 * PS / (RHO * (1.0 + n3))).sqrt();
-    assert!(rel(ext[1], kq * xv / A1) < 1e-9, "{} vs {}", ext[1], kq * xv / A1);
+    assert!(
+        rel(ext[1], kq * xv / A1) < 1e-9,
+        "{} vs {}",
+        ext[1],
+        kq * xv / A1
+    );
     let mut ret = m.rest_state(0.0, 0.0);
-    rk4(&m, &mut ret, &PlantInput { spool_command_m: -xv, ..Default::default() }, 1e-5, 0.4);
+    rk4(
+        &m,
+        &mut ret,
+        &PlantInput {
+            spool_command_m: -xv,
+            ..Default::default()
+        },
+        1e-5,
+        0.4,
+    );
     let kq_r = CDW * (2.0 * n3 * PS / (RHO * (1.0 + n3))).sqrt();
     assert!(rel(ret[1], -kq_r * xv / A2) < 1e-9);
     assert!(rel(-ret[1] / ext[1], n.sqrt()) < 1e-9);
@@ -169,7 +203,11 @@ fn paper_linearisation_at_closed_valve() {
 fn derivative_form_matches_eq3_by_hand() {
     let m = model(PaperParamsSpec::paper_eq23());
     let (x, u, fl, dfl) = ([0.02, 0.1, -0.5], 0.7e-3, 800.0, 50.0);
-    let input = PlantInput { spool_command_m: u, load_force_n: fl, load_force_rate_n_per_s: dfl };
+    let input = PlantInput {
+        spool_command_m: u,
+        load_force_n: fl,
+        load_force_rate_n_per_s: dfl,
+    };
     let mut dx = [0.0; 3];
     m.derivatives(0.0, &x, &input, &mut dx);
     let (mm, b, k) = (100.0, 340.0, 1000.0);
@@ -179,7 +217,9 @@ fn derivative_form_matches_eq3_by_hand() {
     let kc = 0.5 * CDW * u * (2.0 / (RHO * (1.0 + n3))).sqrt() / (PS - pl).sqrt();
     let g = 1.4e9 / (mm * 2.0e-4 / (1.0 + n3));
     let d = -g * kc * fl - dfl / mm;
-    let x3dot = -g * kc * k * x[0] - (g * kc * b + g * A1 * A1 + k / mm) * x[1] - (g * kc * mm + b / mm) * x[2]
+    let x3dot = -g * kc * k * x[0]
+        - (g * kc * b + g * A1 * A1 + k / mm) * x[1]
+        - (g * kc * mm + b / mm) * x[2]
         + g * A1 * kq * u
         + d;
     assert_eq!(dx[0], x[1]);
@@ -206,9 +246,23 @@ fn scaling_and_return_pressure() {
     assert_eq!(s.cap_area_m2, A1);
     assert!(PaperParams::try_new(s).is_ok());
     // With p0 > 0 the effective supply pressures are ps - n p0 and ps - p0/n.
-    let p = PaperParams::try_new(PaperParamsSpec { return_pressure_pa: 3.0e5, ..Default::default() }).unwrap();
-    assert!(rel(p.effective_supply_pa(Direction::Extension), PS - 0.75 * 3.0e5) < 1e-15);
-    assert!(rel(p.effective_supply_pa(Direction::Retraction), PS - 3.0e5 / 0.75) < 1e-15);
+    let p = PaperParams::try_new(PaperParamsSpec {
+        return_pressure_pa: 3.0e5,
+        ..Default::default()
+    })
+    .unwrap();
+    assert!(
+        rel(
+            p.effective_supply_pa(Direction::Extension),
+            PS - 0.75 * 3.0e5
+        ) < 1e-15
+    );
+    assert!(
+        rel(
+            p.effective_supply_pa(Direction::Retraction),
+            PS - 3.0e5 / 0.75
+        ) < 1e-15
+    );
     let m = PaperModel::new(p);
     let (p1, p2) = m.implied_chamber_pressures(1.0e6, Direction::Extension);
     // Continuity: sqrt(ps - p1) n = sqrt(p2 - p0).

@@ -21,12 +21,20 @@ fn model(spec: TwoChamberSpec) -> TwoChamberModel {
 }
 
 fn input(xv: f64, fl: f64) -> PlantInput {
-    PlantInput { spool_command_m: xv, load_force_n: fl, load_force_rate_n_per_s: 0.0 }
+    PlantInput {
+        spool_command_m: xv,
+        load_force_n: fl,
+        load_force_rate_n_per_s: 0.0,
+    }
 }
 
 /// Every extra effect off and no load forces at all (`B = K = 0`), so that `pL = 0` in steady motion.
 fn bare() -> TwoChamberSpec {
-    TwoChamberSpec { viscous_damping_n_s_per_m: 0.0, stiffness_n_per_m: 0.0, ..TwoChamberSpec::all_effects_off() }
+    TwoChamberSpec {
+        viscous_damping_n_s_per_m: 0.0,
+        stiffness_n_per_m: 0.0,
+        ..TwoChamberSpec::all_effects_off()
+    }
 }
 
 /// Bare, but with the position-dependent volumes, the regularised orifice and the default spool
@@ -72,12 +80,26 @@ fn reversal_pressure_jump() {
         let mut x = m.rest_state(-0.06, 0.0);
         rk4(&m, &mut x, &input(xv, 0.0), 1e-5, 0.2);
         let p1_ext = x[2];
-        assert!(rel(p1_ext, n3 * PS / (1.0 + n3)) < 5e-3, "extension p1 = {p1_ext}");
-        assert!(rel(x[3], n * n * PS / (1.0 + n3)) < 5e-3, "extension p2 = {}", x[3]);
+        assert!(
+            rel(p1_ext, n3 * PS / (1.0 + n3)) < 5e-3,
+            "extension p1 = {p1_ext}"
+        );
+        assert!(
+            rel(x[3], n * n * PS / (1.0 + n3)) < 5e-3,
+            "extension p2 = {}",
+            x[3]
+        );
         rk4(&m, &mut x, &input(-xv, 0.0), 1e-5, 0.2);
         let p1_ret = x[2];
-        assert!(rel(p1_ret, n * PS / (1.0 + n3)) < 5e-3, "retraction p1 = {p1_ret}");
-        assert!(rel(x[3], PS / (1.0 + n3)) < 5e-3, "retraction p2 = {}", x[3]);
+        assert!(
+            rel(p1_ret, n * PS / (1.0 + n3)) < 5e-3,
+            "retraction p1 = {p1_ret}"
+        );
+        assert!(
+            rel(x[3], PS / (1.0 + n3)) < 5e-3,
+            "retraction p2 = {}",
+            x[3]
+        );
         // The jump ratio is 1/n².
         assert!(rel(p1_ret / p1_ext, 1.0 / (n * n)) < 1e-2);
     }
@@ -95,7 +117,11 @@ fn speed_ratio_is_sqrt_n() {
         let mut ret = m.rest_state(0.05, 0.0);
         rk4(&m, &mut ret, &input(-xv, 0.0), 1e-5, 0.15);
         assert!(ext[1] > 0.0 && ret[1] < 0.0);
-        assert!(rel(-ret[1] / ext[1], n.sqrt()) < 5e-3, "ratio {}", -ret[1] / ext[1]);
+        assert!(
+            rel(-ret[1] / ext[1], n.sqrt()) < 5e-3,
+            "ratio {}",
+            -ret[1] / ext[1]
+        );
     }
 }
 
@@ -107,7 +133,12 @@ fn omega_h_formula(v1: f64, v2: f64, n: f64) -> f64 {
 /// closed: its characteristic polynomial must be λ²(λ² + ωh²).
 fn omega_from_jacobian(m: &TwoChamberModel, y: f64) -> f64 {
     let x = m.rest_state(y, 0.0);
-    let j6 = jacobian(m, &x, &input(0.0, 0.0), &[1e-7, 1e-6, 10.0, 10.0, 1e-9, 1e-6]);
+    let j6 = jacobian(
+        m,
+        &x,
+        &input(0.0, 0.0),
+        &[1e-7, 1e-6, 10.0, 10.0, 1e-9, 1e-6],
+    );
     let mut j = [[0.0; 4]; 4];
     for r in 0..4 {
         for c in 0..4 {
@@ -125,7 +156,10 @@ fn omega_from_jacobian(m: &TwoChamberModel, y: f64) -> f64 {
 /// Test 3: ωh(y) of Jelali & Kroll (4.247) against the linearised model's eigenvalues ±iωh.
 #[test]
 fn natural_frequency_matches_jelali_kroll() {
-    let spec = TwoChamberSpec { variable_volumes: true, ..bare() };
+    let spec = TwoChamberSpec {
+        variable_volumes: true,
+        ..bare()
+    };
     let m = model(spec);
     let n = A2 / A1;
     for &y in &[-0.085, -0.05, 0.0, 0.03, 0.085] {
@@ -163,7 +197,10 @@ fn natural_frequency_minimum_without_dead_volume() {
     }
     let frac = (best_y + l / 2.0) / l;
     let expected = 1.0 / (1.0 + n.sqrt());
-    assert!((frac - expected).abs() <= 1.0 / steps as f64, "{frac} vs {expected}");
+    assert!(
+        (frac - expected).abs() <= 1.0 / steps as f64,
+        "{frac} vs {expected}"
+    );
 }
 
 /// Test 4: n = 1 (double rod, symmetric volumes): retraction mirrors extension exactly, with
@@ -184,7 +221,10 @@ fn symmetric_cylinder_mirrors() {
         rk4(&m, &mut ext, &input(0.6e-3, 0.0), 1e-5, 0.02);
         rk4(&m, &mut ret, &input(-0.6e-3, 0.0), 1e-5, 0.02);
         let tol = 1e-9;
-        assert!((ext[0] + ret[0]).abs() < tol * ext[0].abs().max(1e-6), "positions {ext:?} {ret:?}");
+        assert!(
+            (ext[0] + ret[0]).abs() < tol * ext[0].abs().max(1e-6),
+            "positions {ext:?} {ret:?}"
+        );
         assert!((ext[1] + ret[1]).abs() < tol * ext[1].abs().max(1e-6));
         assert!((ext[2] - ret[3]).abs() < tol * PS && (ext[3] - ret[2]).abs() < tol * PS);
         assert!((ext[4] + ret[4]).abs() < 1e-15);
@@ -219,18 +259,29 @@ fn closed_valve_conserves_mass_and_holds_position() {
     for _ in 0..200 {
         rk4(&m, &mut x, &input(0.0, fl), 1e-5, 1e-3);
         let (a, b) = mass(&x);
-        assert!(rel(a, m1) < 1e-10 && rel(b, m2) < 1e-10, "mass drift {} {}", rel(a, m1), rel(b, m2));
+        assert!(
+            rel(a, m1) < 1e-10 && rel(b, m2) < 1e-10,
+            "mass drift {} {}",
+            rel(a, m1),
+            rel(b, m2)
+        );
         max_dev = max_dev.max((x[0] - y0).abs());
     }
     assert!(max_dev < bound, "max |y - y0| = {max_dev}, bound {bound}");
-    assert!(max_dev > 0.3 * bound / 1.2, "the kick did move the piston: {max_dev}");
+    assert!(
+        max_dev > 0.3 * bound / 1.2,
+        "the kick did move the piston: {max_dev}"
+    );
     assert!(x[1].abs() < 1e-3, "damped out: {}", x[1]);
 }
 
 /// The rest state is an equilibrium (no leakage) for any position on the stroke and load.
 #[test]
 fn rest_state_is_an_equilibrium() {
-    let spec = TwoChamberSpec { internal_leakage_m3_per_s_pa: 0.0, ..TwoChamberSpec::paper_defaults() };
+    let spec = TwoChamberSpec {
+        internal_leakage_m3_per_s_pa: 0.0,
+        ..TwoChamberSpec::paper_defaults()
+    };
     let m = model(spec);
     for &(y, fl) in &[(0.0, 0.0), (0.05, 2000.0), (-0.08, -4000.0)] {
         let x = m.rest_state(y, fl);
@@ -275,10 +326,19 @@ fn expected_steady(xv: f64, fl: f64, b: f64) -> (f64, f64, f64, f64) {
 #[test]
 fn steady_states_under_load_reduce_to_the_papers_relations() {
     let b = 340.0;
-    let spec = TwoChamberSpec { stiffness_n_per_m: 0.0, ..TwoChamberSpec::all_effects_off() };
+    let spec = TwoChamberSpec {
+        stiffness_n_per_m: 0.0,
+        ..TwoChamberSpec::all_effects_off()
+    };
     let m = model(spec);
     let n = A2 / A1;
-    for &(xv, fl) in &[(1.0e-3, 3000.0), (0.3e-3, 0.0), (1.5e-3, -2000.0), (-1.0e-3, 3000.0), (-0.5e-3, -1500.0)] {
+    for &(xv, fl) in &[
+        (1.0e-3, 3000.0),
+        (0.3e-3, 0.0),
+        (1.5e-3, -2000.0),
+        (-1.0e-3, 3000.0),
+        (-0.5e-3, -1500.0),
+    ] {
         let mut x = m.rest_state(0.0, fl);
         rk4(&m, &mut x, &input(xv, fl), 1e-5, 0.5);
         let (v, p1, p2, pl) = expected_steady(xv, fl, b);
@@ -286,14 +346,24 @@ fn steady_states_under_load_reduce_to_the_papers_relations() {
         assert!(rel(x[1], v) < 1e-4, "xv {xv} FL {fl}: v {} vs {v}", x[1]);
         assert!(rel(x[2], p1) < 1e-4, "p1 {} vs {p1}", x[2]);
         assert!(rel(x[3], p2) < 1e-4, "p2 {} vs {p2}", x[3]);
-        assert!((out.load_pressure_pa - pl).abs() < 1e-4 * PS, "pL {} vs {pl}", out.load_pressure_pa);
+        assert!(
+            (out.load_pressure_pa - pl).abs() < 1e-4 * PS,
+            "pL {} vs {pl}",
+            out.load_pressure_pa
+        );
         // Force balance p1 A1 - p2 A2 = FL + B v (K = 0).
         assert!((x[2] * A1 - x[3] * A2 - (fl + b * x[1])).abs() < 1e-4 * PS * A1);
         // Flow ratio: Q_out/Q_in = n extending, 1/n retracting, from the orifice law.
         let (q_in, q_out) = if xv >= 0.0 {
-            (CDW * xv * (2.0 * (PS - x[2]) / RHO).sqrt(), CDW * xv * (2.0 * x[3] / RHO).sqrt())
+            (
+                CDW * xv * (2.0 * (PS - x[2]) / RHO).sqrt(),
+                CDW * xv * (2.0 * x[3] / RHO).sqrt(),
+            )
         } else {
-            (CDW * xv.abs() * (2.0 * (PS - x[3]) / RHO).sqrt(), CDW * xv.abs() * (2.0 * x[2] / RHO).sqrt())
+            (
+                CDW * xv.abs() * (2.0 * (PS - x[3]) / RHO).sqrt(),
+                CDW * xv.abs() * (2.0 * x[2] / RHO).sqrt(),
+            )
         };
         let ratio = if xv >= 0.0 { n } else { 1.0 / n };
         assert!(rel(q_out / q_in, ratio) < 1e-4);
@@ -327,9 +397,13 @@ fn friction_and_end_stops() {
     // above v_eps, → Fc + B v when fast; odd.
     let f = |v: f64| m.friction_force_n(v);
     let v = 5.0e-3;
-    let expected = (100.0 + 50.0 * (-(v / 0.01f64).powi(2)).exp()) * (v / 1e-3f64).tanh() + 340.0 * v;
+    let expected =
+        (100.0 + 50.0 * (-(v / 0.01f64).powi(2)).exp()) * (v / 1e-3f64).tanh() + 340.0 * v;
     assert!(rel(f(v), expected) < 1e-12);
-    assert!(f(5e-3) > 100.0 + 340.0 * 5e-3, "Stribeck hump above Coulomb");
+    assert!(
+        f(5e-3) > 100.0 + 340.0 * 5e-3,
+        "Stribeck hump above Coulomb"
+    );
     assert!(rel(f(0.5), 100.0 + 340.0 * 0.5) < 1e-6);
     assert_eq!(f(-0.3), -f(0.3));
     assert_eq!(f(0.0), 0.0);
@@ -337,7 +411,11 @@ fn friction_and_end_stops() {
     assert_eq!(m.end_stop_force_n(0.05, 1.0), 0.0);
     assert!(rel(m.end_stop_force_n(0.09 + 1e-5, 0.0), -1e4) < 1e-9);
     assert!(rel(m.end_stop_force_n(-0.09 - 1e-5, 0.0), 1e4) < 1e-9);
-    assert_eq!(m.end_stop_force_n(0.09 + 1e-6, -1.0), 0.0, "leaving fast: no pull");
+    assert_eq!(
+        m.end_stop_force_n(0.09 + 1e-6, -1.0),
+        0.0,
+        "leaving fast: no pull"
+    );
     assert_eq!(m.end_stop_force_n(-0.09 - 1e-6, 1.0), 0.0);
     // A piston driven into the stop stays within a few µm of it.
     let mut x = m.rest_state(0.08, 0.0);
@@ -356,35 +434,57 @@ fn spool_dynamics_and_saturation() {
     // Commanding beyond the stroke: the spool stops at 2 mm, with the position held and the
     // velocity driven to zero at the stop.
     rk4(&m, &mut x, &input(5.0e-3, 0.0), 1e-6, 0.02);
-    assert!(x[4] <= 2.0e-3 * (1.0 + 1e-3) && x[4] > 1.99e-3, "xv = {}", x[4]);
+    assert!(
+        x[4] <= 2.0e-3 * (1.0 + 1e-3) && x[4] > 1.99e-3,
+        "xv = {}",
+        x[4]
+    );
     assert!(x[5].abs() < 1e-3);
     let out = m.outputs(&x, &input(5.0e-3, 0.0));
     assert!(out.spool_position_m <= 2.0e-3);
     // Second-order step response inside the stroke: xv(t) of ω = 2π·100, ζ = 0.7.
-    let m = model(TwoChamberSpec { valve_dynamics: ValveDynamics::default(), ..base });
+    let m = model(TwoChamberSpec {
+        valve_dynamics: ValveDynamics::default(),
+        ..base
+    });
     let mut x = m.rest_state(0.0, 0.0);
     let t = 3.0e-3;
     rk4(&m, &mut x, &input(1.0e-3, 0.0), 1e-6, t);
     let (w, z) = (2.0 * std::f64::consts::PI * 100.0, 0.7f64);
     let wd = w * (1.0 - z * z).sqrt();
     let phi = (1.0 - z * z).sqrt().atan2(z);
-    let expected = 1.0e-3 * (1.0 - (-z * w * t).exp() / (1.0 - z * z).sqrt() * (wd * t + phi).sin());
+    let expected =
+        1.0e-3 * (1.0 - (-z * w * t).exp() / (1.0 - z * z).sqrt() * (wd * t + phi).sin());
     assert!(rel(x[4], expected) < 1e-6, "{} vs {expected}", x[4]);
     // First order.
-    let m = model(TwoChamberSpec { valve_dynamics: ValveDynamics::FirstOrder { time_constant_s: 2e-3 }, ..base });
+    let m = model(TwoChamberSpec {
+        valve_dynamics: ValveDynamics::FirstOrder {
+            time_constant_s: 2e-3,
+        },
+        ..base
+    });
     let mut x = m.rest_state(0.0, 0.0);
     rk4(&m, &mut x, &input(-1.0e-3, 0.0), 1e-6, 2e-3);
     assert!(rel(x[4], -1.0e-3 * (1.0 - (-1.0f64).exp())) < 1e-6);
     // None: the clamped command acts directly.
-    let m = model(TwoChamberSpec { valve_dynamics: ValveDynamics::None, ..base });
+    let m = model(TwoChamberSpec {
+        valve_dynamics: ValveDynamics::None,
+        ..base
+    });
     let x = m.rest_state(0.0, 0.0);
-    assert_eq!(m.outputs(&x, &input(-7.0e-3, 0.0)).spool_position_m, -2.0e-3);
+    assert_eq!(
+        m.outputs(&x, &input(-7.0e-3, 0.0)).spool_position_m,
+        -2.0e-3
+    );
 }
 
 #[test]
 fn pressure_floor_stops_falling_pressures() {
     // Pull the piston hard with the valve closed: p1 would go far below 0 without the floor.
-    let spec = TwoChamberSpec { internal_leakage_m3_per_s_pa: 0.0, ..TwoChamberSpec::paper_defaults() };
+    let spec = TwoChamberSpec {
+        internal_leakage_m3_per_s_pa: 0.0,
+        ..TwoChamberSpec::paper_defaults()
+    };
     let m = model(spec);
     let mut x = m.rest_state(0.0, 0.0);
     x[1] = -1.0; // fast retraction kick: chamber 2 compresses, chamber 1 expands
@@ -396,7 +496,10 @@ fn pressure_floor_stops_falling_pressures() {
     assert!(min_p1 > -1.0e3, "p1 min {min_p1}");
     assert!(min_p1 < 1.0e4, "reached the floor: {min_p1}");
     // Without the floor the same kick drives p1 negative.
-    let m = model(TwoChamberSpec { pressure_floor: false, ..spec });
+    let m = model(TwoChamberSpec {
+        pressure_floor: false,
+        ..spec
+    });
     let mut x = m.rest_state(0.0, 0.0);
     x[1] = -1.0;
     let mut min_p1 = f64::INFINITY;
