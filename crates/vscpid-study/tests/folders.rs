@@ -1,0 +1,260 @@
+//! Study folders with a synthetic evaluator: thread-count independence, shards + merge equal the
+//! unsharded run byte for byte, and merge's errors.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use vscpid_study::runs::ControllerOutcome;
+use vscpid_study::{
+    merge, run_study, split_scenario, Evaluator, Factor, RunOptions, Sample, Shard, StudyError,
+};
+
+const SCENARIO: &str = r#"
+name = "synthetic"
+[montecarlo]
+[montecarlo.parameters]
+bulk_modulus = { distribution = "uniform", low = 0.8, high = 1.2 }
+mass = { distribution = "normal", mean = 1.0, std = 0.3, low = 0.5, high = 1.5 }
+leakage = { distribution = "log_normal", median = 1.0, sigma = 0.2 }
+[montecarlo.load_step]
+force_fraction = { distribution = "uniform", low = 0.0, high = 0.3 }
+time_s = { distribution = "fixed", value = 1.0 }
+"#;
+
+/// Three "controllers" whose metrics are smooth functions of the sample, with a spin loop so
+/// that threads actually interleave, and an occasional failure.
+struct Synthetic;
+
+impl Evaluator for Synthetic {
+    fn controllers(&self) -> Vec<String> {
+        vec!["pid".into(), "vspid".into(), "vscpid".into()]
+    }
+    fn metrics(&self) -> Vec<String> {
+        vec!["rmse".into(), "max_abs".into()]
+    }
+    fn evaluate(&self, s: &Sample) -> Vec<ControllerOutcome> {
+        let mut acc = 0.0f64;
+        for k in 0..2000 {
+            acc += (k as f64 * s.factor(Factor::Mass)).sin() * 1e-9;
+        }
+        let load = match s.load.unwrap().force {
+            vscpid_study::sampling::LoadForce::FractionOfMax(f) => f,
+            vscpid_study::sampling::LoadForce::Newtons(f) => f,
+        };
+        (0..3)
+            .map(|c| {
+                if c == 0 && s.index % 97 == 13 {
+                    return Err(format!("synthetic blow-up at run {}", s.index));
+                }
+                let base = (3 - c) as f64 * s.factor(Factor::BulkModulus) / s.factor(Factor::Mass);
+                Ok(vec![
+                    base * (1.0 + load) + acc,
+                    base * 2.0 + s.factor(Factor::Leakage),
+                ])
+            })
+            .collect()
+    }
+}
+
+fn run(
+    dir: &Path,
+    runs: u64,
+    seed: u64,
+    threads: usize,
+    shard: Shard,
+) -> Result<vscpid_study::Summary, StudyError> {
+    let split = split_scenario(SCENARIO, "synthetic.toml").unwrap();
+    run_study(
+        dir,
+        &split.canonical,
+        split.montecarlo.as_ref().unwrap(),
+        &Synthetic,
+        RunOptions {
+            seed,
+            runs,
+            threads,
+            shard,
+        },
+        &|_| {},
+    )
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn assert_same_folders(a: &Path, b: &Path) {
+    let fa = files(a);
+    let fb = files(b);
+    let na: Vec<&String> = fa.iter().map(|x| &x.0).collect();
+    let nb: Vec<&String> = fb.iter().map(|x| &x.0).collect();
+    assert_eq!(na, nb, "different file sets");
+    for ((n, x), (_, y)) in fa.iter().zip(&fb) {
+        assert!(
+            x == y,
+            "{n} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_bytes_with_one_and_two_threads() {
+    let t = tempfile::tempdir().unwrap();
+    let (a, b) = (t.path().join("t1"), t.path().join("t2"));
+    // 600 runs: three chunks, the last one partial.
+    run(&a, 600, 11, 1, Shard::WHOLE).unwrap();
+    run(&b, 600, 11, 2, Shard::WHOLE).unwrap();
+    assert_same_folders(&a, &b);
+    let names: Vec<String> = files(&a).into_iter().map(|x| x.0).collect();
+    assert_eq!(
+        names,
+        [
+            "ecdf-max_abs.svg",
+            "ecdf-rmse.svg",
+            "pairwise.csv",
+            "runs.csv",
+            "scenario.toml",
+            "study.toml",
+            "summary.csv",
+            "summary.md"
+        ]
+    );
+    let runs = fs::read_to_string(a.join("runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 601);
+    assert!(runs.contains("synthetic blow-up at run 13"));
+    // Another seed gives other samples.
+    let c = t.path().join("other");
+    run(&c, 600, 12, 2, Shard::WHOLE).unwrap();
+    assert_ne!(fs::read(c.join("runs.csv")).unwrap(), runs.as_bytes());
+}
+
+fn shards(root: &Path, runs: u64, n: u64, seed: u64) -> Vec<PathBuf> {
+    (1..=n)
+        .map(|k| {
+            let d = root.join(format!("shard-{k}"));
+            run(
+                &d,
+                runs,
+                seed,
+                1 + (k as usize % 2),
+                Shard::try_new(k, n).unwrap(),
+            )
+            .unwrap();
+            d
+        })
+        .collect()
+}
+
+#[test]
+fn merged_shards_equal_the_unsharded_run_file_for_file() {
+    let t = tempfile::tempdir().unwrap();
+    let whole = t.path().join("whole");
+    let s = run(&whole, 301, 5, 2, Shard::WHOLE).unwrap();
+    assert_eq!(s.runs, 301);
+    // Uneven slices (301 = 100 + 100 + 101), given out of order.
+    let mut parts = shards(t.path(), 301, 3, 5);
+    parts.reverse();
+    let merged = t.path().join("merged");
+    merge(&parts, &merged).unwrap();
+    assert_same_folders(&whole, &merged);
+    // More shards than runs: empty shards merge too.
+    let t2 = tempfile::tempdir().unwrap();
+    let small = t2.path().join("whole");
+    run(&small, 3, 5, 1, Shard::WHOLE).unwrap();
+    let parts = shards(t2.path(), 3, 5, 5);
+    let m2 = t2.path().join("merged");
+    merge(&parts, &m2).unwrap();
+    assert_same_folders(&small, &m2);
+}
+
+fn merge_err(parts: &[PathBuf], out: &Path) -> String {
+    match merge(parts, out) {
+        Err(e @ StudyError::Merge(_)) => e.to_string(),
+        other => panic!("expected a merge error, got {other:?}"),
+    }
+}
+
+#[test]
+fn merge_rejects_mixed_missing_and_duplicate_shards() {
+    let t = tempfile::tempdir().unwrap();
+    let a = shards(&t.path().join("a"), 50, 2, 1);
+    let out = t.path().join("out");
+    // Missing.
+    let msg = merge_err(&a[..1], &out);
+    assert!(msg.contains("missing shard(s) 2/2"), "{msg}");
+    // Duplicate.
+    let msg = merge_err(&[a[0].clone(), a[0].clone()], &out);
+    assert!(msg.contains("shard 1/2 given twice"), "{msg}");
+    // Other seed.
+    let b = shards(&t.path().join("b"), 50, 2, 2);
+    let msg = merge_err(&[a[0].clone(), b[1].clone()], &out);
+    assert!(msg.contains("different studies: seed 1 vs 2"), "{msg}");
+    // Other N (runs).
+    let c = shards(&t.path().join("c"), 60, 2, 1);
+    let msg = merge_err(&[a[0].clone(), c[1].clone()], &out);
+    assert!(msg.contains("runs 50 vs 60"), "{msg}");
+    // Other shard count.
+    let d = shards(&t.path().join("d"), 50, 3, 1);
+    let msg = merge_err(&[a[0].clone(), d[1].clone()], &out);
+    assert!(msg.contains("shard count 2 vs 3"), "{msg}");
+    // Other scenario.
+    let e_dir = t.path().join("e");
+    let split = split_scenario(&SCENARIO.replace("synthetic\"", "other\""), "x").unwrap();
+    run_study(
+        &e_dir,
+        &split.canonical,
+        split.montecarlo.as_ref().unwrap(),
+        &Synthetic,
+        RunOptions {
+            seed: 1,
+            runs: 50,
+            threads: 1,
+            shard: Shard::try_new(2, 2).unwrap(),
+        },
+        &|_| {},
+    )
+    .unwrap();
+    let msg = merge_err(&[a[0].clone(), e_dir], &out);
+    assert!(msg.contains("scenario hash"), "{msg}");
+    // Not a study folder.
+    let msg = merge_err(&[a[0].clone(), t.path().to_path_buf()], &out);
+    assert!(msg.contains("no study.toml"), "{msg}");
+    // A damaged shard: a row removed.
+    let runs = a[1].join("runs.csv");
+    let text = fs::read_to_string(&runs).unwrap();
+    let cut: Vec<&str> = text.lines().collect();
+    fs::write(&runs, cut[..cut.len() - 1].join("\n") + "\n").unwrap();
+    let e = merge(&a, &out).unwrap_err();
+    assert!(matches!(e, StudyError::Runs { .. }), "{e}");
+    assert!(e.to_string().contains("should hold runs 25..50"), "{e}");
+    assert!(!out.join("study.toml").exists());
+}
+
+#[test]
+fn bad_runs_and_invalid_spec_are_errors() {
+    let t = tempfile::tempdir().unwrap();
+    let e = run(&t.path().join("x"), 0, 1, 1, Shard::WHOLE).unwrap_err();
+    assert!(e.to_string().contains("--runs"), "{e}");
+    let e = split_scenario(
+        "[montecarlo.parameters]\nmass = { distribution = \"normal\", mean = 1.0, std = -1.0, low = 0.1 }",
+        "bad.toml",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("montecarlo.parameters.mass.std"),
+        "{e}"
+    );
+}
