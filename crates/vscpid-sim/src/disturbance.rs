@@ -1,0 +1,439 @@
+//! External load force `FL(t)` and its rate `FL'(t)` (the disturbance `d` of eq. (3)).
+//!
+//! **Timing.** The load force is evaluated *continuously* inside the plant's right-hand side (at
+//! every RK4 stage), not held at the samples, so a load event between two samples acts at its own
+//! instant. The value recorded for a sample is the one at the sample instant.
+//!
+//! **Steps and the rate term.** The paper model's `d = -γ*Kc*FL - FL'/M` needs `FL'`; an ideal
+//! step (`ramp_s = 0`) has a Dirac rate that a fixed-step integrator cannot see, so with
+//! `ramp_s = 0` the paper model only feels `-γ*Kc*FL`. Give load steps a short `ramp_s` (the
+//! built-in scenarios use 1 ms) so that `FL'` is finite and resolved. The two-chamber model takes
+//! `FL` directly in its force balance and is exact either way.
+//!
+//! **Friction change.** A `friction_change` scales the Coulomb friction from `time_s` on. For
+//! the two-chamber model the runner switches to a plant whose `coulomb_friction` is scaled (at
+//! the first sample instant `>= time_s`). The paper model has no Coulomb friction, so there it is
+//! an *equivalent force* `(factor - 1) * coulomb_friction_n * tanh(y'/velocity_scale_m_s)` added
+//! to `FL` (with its rate from `y''`).
+
+use std::f64::consts::PI;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// A load contribution `FL(t)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum DisturbanceSpec {
+    /// `kind = "load_step"`: 0 before `time_s`, rising linearly to `force_n` over `ramp_s`.
+    LoadStep {
+        /// Start of the step (s), `>= 0`.
+        time_s: f64,
+        /// Final force (N), positive opposes extension.
+        force_n: f64,
+        /// Rise time (s), `>= 0`; 0 is an ideal step (see the module docs).
+        ramp_s: f64,
+    },
+    /// `kind = "ramp"`: `rate_n_per_s * (t - start_s)` on `[start_s, end_s]`, held after.
+    Ramp {
+        /// Start (s), `>= 0`.
+        start_s: f64,
+        /// End (s), `>= start_s`.
+        end_s: f64,
+        /// Rate (N/s).
+        rate_n_per_s: f64,
+    },
+    /// `kind = "sinusoid"`: `amplitude_n * sin(2π f (t - start_s) + phase_rad)` from `start_s`.
+    Sinusoid {
+        /// Start (s), `>= 0`.
+        start_s: f64,
+        /// Amplitude (N).
+        amplitude_n: f64,
+        /// Frequency (Hz), `>= 0`.
+        frequency_hz: f64,
+        /// Phase (rad).
+        phase_rad: f64,
+    },
+    /// `kind = "random"`: band-limited, seeded noise from `start_s` on, realised as a random-phase
+    /// multisine of `components` sinusoids with frequencies uniform in `(0, bandwidth_hz]` and
+    /// equal amplitudes `std_n * sqrt(2/components)` (so the standard deviation is `std_n`).
+    /// Smooth, with an analytic rate, and the same for a given seed.
+    Random {
+        /// Start (s), `>= 0`.
+        start_s: f64,
+        /// Standard deviation (N), `>= 0`.
+        std_n: f64,
+        /// Upper band edge (Hz), `> 0`.
+        bandwidth_hz: f64,
+        /// Number of sinusoids, 1 to 1024.
+        components: u32,
+        /// Seed of the ChaCha8 generator.
+        seed: u64,
+    },
+    /// `kind = "friction_change"`: Coulomb friction times `factor` from `time_s` on.
+    FrictionChange {
+        /// Instant (s), `>= 0`.
+        time_s: f64,
+        /// Scale factor on the Coulomb friction, `>= 0`.
+        factor: f64,
+        /// Nominal Coulomb friction (N) used for the paper model's equivalent force, `>= 0`.
+        coulomb_friction_n: f64,
+        /// Velocity scale of the `tanh` regularisation (m/s), `> 0` (paper model only).
+        velocity_scale_m_s: f64,
+    },
+}
+
+/// The state seen by a velocity-dependent load (the paper model's friction equivalent).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoadContext {
+    /// Time (s).
+    pub time_s: f64,
+    /// Piston velocity (m/s).
+    pub velocity_m_s: f64,
+    /// Piston acceleration (m/s²).
+    pub acceleration_m_s2: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Term {
+    Step {
+        time_s: f64,
+        force_n: f64,
+        ramp_s: f64,
+    },
+    Ramp {
+        start_s: f64,
+        end_s: f64,
+        rate: f64,
+    },
+    Sine {
+        start_s: f64,
+        amp: f64,
+        w: f64,
+        phase: f64,
+    },
+    Multisine {
+        start_s: f64,
+        amp: f64,
+        w: Vec<f64>,
+        phase: Vec<f64>,
+    },
+    FrictionEquivalent {
+        time_s: f64,
+        delta_n: f64,
+        v_scale: f64,
+    },
+}
+
+/// The sum of a list of load contributions, ready to evaluate (allocation only at build time).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Disturbance {
+    terms: Vec<Term>,
+    needs_motion: bool,
+}
+
+/// A friction change the runner applies to the plant's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionEvent {
+    /// Instant (s).
+    pub time_s: f64,
+    /// Scale factor on the Coulomb friction (relative to the nominal, not cumulative).
+    pub factor: f64,
+}
+
+impl Disturbance {
+    /// No load.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// Builds the sum. `friction_as_force` selects the paper-model treatment of friction changes
+    /// (an equivalent force); otherwise friction changes are left to [`Self::friction_events`].
+    pub fn from_specs(specs: &[DisturbanceSpec], friction_as_force: bool) -> Self {
+        let mut terms = Vec::with_capacity(specs.len());
+        let mut needs_motion = false;
+        for spec in specs {
+            match *spec {
+                DisturbanceSpec::LoadStep {
+                    time_s,
+                    force_n,
+                    ramp_s,
+                } => terms.push(Term::Step {
+                    time_s,
+                    force_n,
+                    ramp_s,
+                }),
+                DisturbanceSpec::Ramp {
+                    start_s,
+                    end_s,
+                    rate_n_per_s,
+                } => terms.push(Term::Ramp {
+                    start_s,
+                    end_s,
+                    rate: rate_n_per_s,
+                }),
+                DisturbanceSpec::Sinusoid {
+                    start_s,
+                    amplitude_n,
+                    frequency_hz,
+                    phase_rad,
+                } => terms.push(Term::Sine {
+                    start_s,
+                    amp: amplitude_n,
+                    w: 2.0 * PI * frequency_hz,
+                    phase: phase_rad,
+                }),
+                DisturbanceSpec::Random {
+                    start_s,
+                    std_n,
+                    bandwidth_hz,
+                    components,
+                    seed,
+                } => {
+                    let k = components.clamp(1, 1024) as usize;
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    let mut w = Vec::with_capacity(k);
+                    let mut phase = Vec::with_capacity(k);
+                    for _ in 0..k {
+                        // (0, 1]: 1 - [0, 1).
+                        let u: f64 = 1.0 - rng.gen::<f64>();
+                        w.push(2.0 * PI * bandwidth_hz * u);
+                        phase.push(2.0 * PI * rng.gen::<f64>());
+                    }
+                    let amp = std_n * (2.0 / k as f64).sqrt();
+                    terms.push(Term::Multisine {
+                        start_s,
+                        amp,
+                        w,
+                        phase,
+                    });
+                }
+                DisturbanceSpec::FrictionChange {
+                    time_s,
+                    factor,
+                    coulomb_friction_n,
+                    velocity_scale_m_s,
+                } => {
+                    if friction_as_force {
+                        needs_motion = true;
+                        terms.push(Term::FrictionEquivalent {
+                            time_s,
+                            delta_n: (factor - 1.0) * coulomb_friction_n,
+                            v_scale: velocity_scale_m_s,
+                        });
+                    }
+                }
+            }
+        }
+        Self {
+            terms,
+            needs_motion,
+        }
+    }
+
+    /// The friction changes among `specs`, sorted by time (for plants with Coulomb friction).
+    pub fn friction_events(specs: &[DisturbanceSpec]) -> Vec<FrictionEvent> {
+        let mut events: Vec<FrictionEvent> = specs
+            .iter()
+            .filter_map(|s| match *s {
+                DisturbanceSpec::FrictionChange { time_s, factor, .. } => {
+                    Some(FrictionEvent { time_s, factor })
+                }
+                _ => None,
+            })
+            .collect();
+        events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        events
+    }
+
+    /// `true` when the load depends on the motion (so the runner must pass velocity and
+    /// acceleration in the [`LoadContext`]).
+    pub fn needs_motion(&self) -> bool {
+        self.needs_motion
+    }
+
+    /// `(FL, FL')` in N and N/s at `ctx`.
+    pub fn evaluate(&self, ctx: &LoadContext) -> (f64, f64) {
+        let t = ctx.time_s;
+        let (mut f, mut df) = (0.0, 0.0);
+        for term in &self.terms {
+            match term {
+                Term::Step {
+                    time_s,
+                    force_n,
+                    ramp_s,
+                } => {
+                    if t >= *time_s {
+                        if *ramp_s > 0.0 && t < time_s + ramp_s {
+                            f += force_n * (t - time_s) / ramp_s;
+                            df += force_n / ramp_s;
+                        } else {
+                            f += force_n;
+                        }
+                    }
+                }
+                Term::Ramp {
+                    start_s,
+                    end_s,
+                    rate,
+                } => {
+                    if t >= *start_s {
+                        if t < *end_s {
+                            f += rate * (t - start_s);
+                            df += rate;
+                        } else {
+                            f += rate * (end_s - start_s);
+                        }
+                    }
+                }
+                Term::Sine {
+                    start_s,
+                    amp,
+                    w,
+                    phase,
+                } => {
+                    if t >= *start_s {
+                        let (s, c) = (w * (t - start_s) + phase).sin_cos();
+                        f += amp * s;
+                        df += amp * w * c;
+                    }
+                }
+                Term::Multisine {
+                    start_s,
+                    amp,
+                    w,
+                    phase,
+                } => {
+                    if t >= *start_s {
+                        let tau = t - start_s;
+                        for (wi, pi) in w.iter().zip(phase) {
+                            let (s, c) = (wi * tau + pi).sin_cos();
+                            f += amp * s;
+                            df += amp * wi * c;
+                        }
+                    }
+                }
+                Term::FrictionEquivalent {
+                    time_s,
+                    delta_n,
+                    v_scale,
+                } => {
+                    if t >= *time_s {
+                        let th = (ctx.velocity_m_s / v_scale).tanh();
+                        f += delta_n * th;
+                        df += delta_n * (1.0 - th * th) * ctx.acceleration_m_s2 / v_scale;
+                    }
+                }
+            }
+        }
+        (f, df)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(t: f64) -> LoadContext {
+        LoadContext {
+            time_s: t,
+            ..LoadContext::default()
+        }
+    }
+
+    #[test]
+    fn ramped_step_values_and_rate() {
+        let d = Disturbance::from_specs(
+            &[DisturbanceSpec::LoadStep {
+                time_s: 1.0,
+                force_n: 2000.0,
+                ramp_s: 0.01,
+            }],
+            true,
+        );
+        assert_eq!(d.evaluate(&at(0.999)), (0.0, 0.0));
+        let (f, df) = d.evaluate(&at(1.005));
+        assert!((f - 1000.0).abs() < 1e-6 && (df - 2e5).abs() < 1e-6);
+        assert_eq!(d.evaluate(&at(1.5)), (2000.0, 0.0));
+    }
+
+    #[test]
+    fn sum_of_ramp_and_sine() {
+        let d = Disturbance::from_specs(
+            &[
+                DisturbanceSpec::Ramp {
+                    start_s: 0.0,
+                    end_s: 1.0,
+                    rate_n_per_s: 10.0,
+                },
+                DisturbanceSpec::Sinusoid {
+                    start_s: 0.0,
+                    amplitude_n: 3.0,
+                    frequency_hz: 0.25,
+                    phase_rad: 0.0,
+                },
+            ],
+            true,
+        );
+        // t = 1: ramp held at 10 N, rate 0; sine at quarter period: 3 N, rate 0.
+        let (f, df) = d.evaluate(&at(1.0));
+        assert!((f - 13.0).abs() < 1e-12 && df.abs() < 1e-12);
+    }
+
+    #[test]
+    fn random_is_seeded_and_has_the_stated_std() {
+        let spec = [DisturbanceSpec::Random {
+            start_s: 0.0,
+            std_n: 100.0,
+            bandwidth_hz: 50.0,
+            components: 64,
+            seed: 7,
+        }];
+        let a = Disturbance::from_specs(&spec, true);
+        let b = Disturbance::from_specs(&spec, true);
+        assert_eq!(a, b);
+        // Time average of FL² over a long window → amplitude² * K / 2 = std².
+        let n = 200_000;
+        let dt = 1e-3;
+        let ms = (0..n)
+            .map(|k| a.evaluate(&at(k as f64 * dt)).0.powi(2))
+            .sum::<f64>()
+            / n as f64;
+        assert!((ms.sqrt() - 100.0).abs() < 5.0, "rms {}", ms.sqrt());
+        // Rate consistent with a central difference.
+        let (f1, _) = a.evaluate(&at(0.3 - 1e-6));
+        let (f2, _) = a.evaluate(&at(0.3 + 1e-6));
+        let (_, df) = a.evaluate(&at(0.3));
+        assert!(((f2 - f1) / 2e-6 - df).abs() < 1e-3 * df.abs().max(1.0));
+    }
+
+    #[test]
+    fn friction_equivalent_only_for_the_paper_treatment() {
+        let spec = [DisturbanceSpec::FrictionChange {
+            time_s: 0.5,
+            factor: 3.0,
+            coulomb_friction_n: 100.0,
+            velocity_scale_m_s: 0.01,
+        }];
+        let paper = Disturbance::from_specs(&spec, true);
+        let ctx = LoadContext {
+            time_s: 1.0,
+            velocity_m_s: 1.0,
+            acceleration_m_s2: 0.0,
+        };
+        // tanh(100) = 1 to double precision: (3 - 1) * 100 N.
+        assert!((paper.evaluate(&ctx).0 - 200.0).abs() < 1e-9);
+        assert!(paper.needs_motion());
+        let two = Disturbance::from_specs(&spec, false);
+        assert_eq!(two.evaluate(&ctx), (0.0, 0.0));
+        assert_eq!(
+            Disturbance::friction_events(&spec),
+            vec![FrictionEvent {
+                time_s: 0.5,
+                factor: 3.0
+            }]
+        );
+    }
+}

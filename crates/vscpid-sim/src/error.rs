@@ -1,0 +1,102 @@
+//! Error types of the simulator.
+
+use vscpid_control::ConfigError;
+use vscpid_ode::OdeError;
+use vscpid_plant::ParamError;
+
+use crate::reference::TableError;
+
+/// Why a scenario was rejected. Every variant names the key path (e.g.
+/// `plant.twochamber.mass_kg`, `controllers[1].kp`), the value and the allowed range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// The TOML could not be parsed or has an unknown key / wrong type (the message from the
+    /// TOML parser names the key and the line).
+    #[error("scenario TOML: {0}")]
+    Parse(String),
+    /// A value of the scenario itself is out of range.
+    #[error("{path} = {value} is out of range (allowed: {allowed})")]
+    Invalid {
+        /// Key path.
+        path: String,
+        /// The value as written.
+        value: String,
+        /// The allowed range in words.
+        allowed: String,
+    },
+    /// A plant parameter was rejected by the plant crate.
+    #[error("{section}.{source}")]
+    Param {
+        /// `plant.paper`, `plant.twochamber`, or `uncertainty (scaled plant.…)`.
+        section: String,
+        /// The plant crate's error (names the field, the value and the range).
+        source: ParamError,
+    },
+    /// A controller setting was rejected by the control crate.
+    #[error("{path} = {value}: {source}")]
+    Controller {
+        /// Key path, e.g. `controllers[2].lambda1`.
+        path: String,
+        /// The value.
+        value: f64,
+        /// The control crate's error (states the allowed range).
+        source: ConfigError,
+    },
+    /// The reference table could not be read.
+    #[error("reference ({path}): {source}")]
+    Table {
+        /// The CSV path.
+        path: String,
+        /// What was wrong.
+        source: TableError,
+    },
+    /// No built-in scenario has that name.
+    #[error("no built-in scenario `{name}` (known: {known})")]
+    UnknownBuiltin {
+        /// The requested name.
+        name: String,
+        /// The known names, comma separated.
+        known: String,
+    },
+}
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A plant state became NaN or infinite.
+    #[error("plant `{plant}`: state `{state}` became non-finite at t = {time_s} s")]
+    NonFinite {
+        /// Plant name.
+        plant: &'static str,
+        /// Name of the first non-finite state (from `Plant::state_names`).
+        state: &'static str,
+        /// End time of the RK4 substep after which it was found (s).
+        time_s: f64,
+    },
+    /// The integrator refused the interval or configuration.
+    #[error("integrator: {0}")]
+    Ode(OdeError),
+    /// The run configuration is invalid.
+    #[error("run configuration: {field} = {value} is out of range (allowed: {allowed})")]
+    InvalidConfig {
+        /// Field name.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// The allowed range.
+        allowed: &'static str,
+    },
+    /// The scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// `controller_index` is out of range.
+    #[error("controller index {index} out of range (the scenario has {count} controllers)")]
+    NoSuchController {
+        /// Requested index.
+        index: usize,
+        /// Number of controllers.
+        count: usize,
+    },
+}

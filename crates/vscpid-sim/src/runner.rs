@@ -1,0 +1,251 @@
+//! The sampled-data runner: a discrete controller in closed loop with a continuous plant.
+//!
+//! At each sample instant `t_k = k*Ts` (computed from `k`, never accumulated), `k = 0..=K`:
+//! 1. the true outputs are read (`Plant::outputs` under the spool command held up to `t_k`),
+//!    the reference is evaluated at `t_k`, the sensor produces the measured signals;
+//! 2. the controller computes `u_k` (controller units) and the spool command
+//!    `xv_k = u_k * spool_m_per_unit` is held (zero-order hold) on `[t_k, t_{k+1})`; there is no
+//!    computation delay;
+//! 3. the observers receive the [`SampleRecord`];
+//! 4. the plant is integrated from `t_k` to `t_{k+1}` with `substeps` RK4 steps that land exactly
+//!    on `t_{k+1}` ([`vscpid_ode::integrate_rk4`]). The load force is evaluated continuously inside
+//!    the right-hand side (see [`crate::disturbance`]).
+//!
+//! `K = ceil(duration_s * rate_hz - 1e-9)`, so the run ends at the first sample instant
+//! `>= duration_s`. A plant change (friction change on the two-chamber model) takes effect at the
+//! first sample instant `>= ` its time. Nothing is allocated inside the loop.
+
+use vscpid_control::{ControlLaw, ControlOutput, TrackingSignals};
+use vscpid_ode::{integrate_rk4, OdeError, OdeSystem};
+use vscpid_plant::{Plant, PlantInput};
+
+use crate::disturbance::{Disturbance, LoadContext};
+use crate::error::SimError;
+use crate::observer::{Observer, SampleRecord};
+use crate::reference::Reference;
+use crate::sensing::Sensing;
+
+/// Timing and units of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunConfig {
+    /// Controller sample rate (Hz), `Ts = 1/rate_hz`.
+    pub sample_rate_hz: f64,
+    /// RK4 steps per sample period, `>= 1`.
+    pub substeps: usize,
+    /// Run length (s).
+    pub duration_s: f64,
+    /// Spool metres per controller output unit (1e-3 for `mm`, 1 for `m`).
+    pub spool_m_per_unit: f64,
+}
+
+impl RunConfig {
+    /// The sample period (s).
+    pub fn sample_period_s(&self) -> f64 {
+        1.0 / self.sample_rate_hz
+    }
+
+    /// The index `K` of the last sample.
+    pub fn last_sample(&self) -> u64 {
+        (self.duration_s * self.sample_rate_hz - 1e-9)
+            .ceil()
+            .max(0.0) as u64
+    }
+
+    fn check(&self) -> Result<(), SimError> {
+        let bad = |field, value, allowed| {
+            Err(SimError::InvalidConfig {
+                field,
+                value,
+                allowed,
+            })
+        };
+        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
+            return bad("sample_rate_hz", self.sample_rate_hz, "finite and > 0");
+        }
+        if self.substeps == 0 {
+            return bad("substeps", 0.0, ">= 1");
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return bad("duration_s", self.duration_s, "finite and > 0");
+        }
+        if !(self.spool_m_per_unit.is_finite() && self.spool_m_per_unit > 0.0) {
+            return bad("spool_m_per_unit", self.spool_m_per_unit, "finite and > 0");
+        }
+        Ok(())
+    }
+}
+
+/// One plant of a schedule, active from the first sample instant `>= start_s`.
+#[derive(Clone, Debug)]
+pub struct PlantPhase<P> {
+    /// Start time (s); the first phase should start at or before 0.
+    pub start_s: f64,
+    /// The plant.
+    pub plant: P,
+}
+
+/// Counters of a run (no wall-clock times, so runs compare bit for bit).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RunStats {
+    /// Number of controller samples (`K + 1`).
+    pub samples: u64,
+    /// RK4 steps taken (`K * substeps`).
+    pub rk4_steps: u64,
+    /// Right-hand-side evaluations (4 per RK4 step).
+    pub rhs_evaluations: u64,
+    /// Final time (s).
+    pub final_time_s: f64,
+    /// Samples at which the controller reported a fault (and output its safe value).
+    pub controller_faults: u64,
+    /// Samples at which the controller's output limits were active.
+    pub saturated_samples: u64,
+    /// Largest |spool command| (m).
+    pub max_abs_spool_command_m: f64,
+}
+
+/// The plant with the held spool command and the continuous load: the ODE the integrator sees.
+struct ClosedLoop<'a, P> {
+    plant: &'a P,
+    spool_m: f64,
+    disturbance: &'a Disturbance,
+}
+
+impl<P, const N: usize> OdeSystem<N> for ClosedLoop<'_, P>
+where
+    P: Plant<N>,
+{
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        let mut input = PlantInput {
+            spool_command_m: self.spool_m,
+            ..PlantInput::default()
+        };
+        let mut ctx = LoadContext {
+            time_s: t,
+            ..LoadContext::default()
+        };
+        if self.disturbance.needs_motion() {
+            let o = self.plant.outputs(x, &input);
+            ctx.velocity_m_s = o.velocity_m_s;
+            ctx.acceleration_m_s2 = o.acceleration_m_s2;
+        }
+        let (f, df) = self.disturbance.evaluate(&ctx);
+        input.load_force_n = f;
+        input.load_force_rate_n_per_s = df;
+        self.plant.derivatives(t, x, &input, dx);
+    }
+}
+
+/// Runs one closed loop from `x0` and feeds every sample to `observers`.
+///
+/// # Errors
+/// [`SimError::InvalidConfig`] for a bad [`RunConfig`] or an empty plant schedule,
+/// [`SimError::NonFinite`] naming the state and time when the plant state blows up.
+#[allow(clippy::too_many_arguments)]
+pub fn run<P, C, const N: usize>(
+    plants: &[PlantPhase<P>],
+    x0: [f64; N],
+    reference: &Reference,
+    disturbance: &Disturbance,
+    sensing: &mut Sensing,
+    controller: &mut C,
+    config: &RunConfig,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunStats, SimError>
+where
+    P: Plant<N>,
+    C: ControlLaw<f64> + ?Sized,
+{
+    config.check()?;
+    if plants.is_empty() {
+        return Err(SimError::InvalidConfig {
+            field: "plants",
+            value: 0.0,
+            allowed: "at least one plant",
+        });
+    }
+    let ts = config.sample_period_s();
+    let last = config.last_sample();
+    let mut x = x0;
+    let mut held = PlantInput::default();
+    let mut stats = RunStats::default();
+    let mut phase = 0usize;
+    for k in 0..=last {
+        let t = k as f64 * ts;
+        while phase + 1 < plants.len() && plants[phase + 1].start_s <= t + 1e-9 * ts {
+            phase += 1;
+        }
+        let plant = &plants[phase].plant;
+        let reference_sample = reference.sample(t);
+        let mut ctx = LoadContext {
+            time_s: t,
+            ..LoadContext::default()
+        };
+        if disturbance.needs_motion() {
+            let o = plant.outputs(&x, &held);
+            ctx.velocity_m_s = o.velocity_m_s;
+            ctx.acceleration_m_s2 = o.acceleration_m_s2;
+        }
+        let (f, df) = disturbance.evaluate(&ctx);
+        held.load_force_n = f;
+        held.load_force_rate_n_per_s = df;
+        let truth = plant.outputs(&x, &held);
+        let measured = sensing.measure(&truth);
+        let signals = TrackingSignals {
+            reference_position: reference_sample.position_m,
+            reference_velocity: reference_sample.velocity_m_s,
+            reference_acceleration: reference_sample.acceleration_m_s2,
+            reference_jerk: reference_sample.jerk_m_s3,
+            position: measured.position_m,
+            velocity: measured.velocity_m_s,
+            acceleration: measured.acceleration_m_s2,
+        };
+        let out: ControlOutput<f64> = controller.update(&signals, ts);
+        if out.fault != vscpid_control::Fault::None {
+            stats.controller_faults += 1;
+        }
+        if out.saturated {
+            stats.saturated_samples += 1;
+        }
+        let spool = out.u * config.spool_m_per_unit;
+        stats.max_abs_spool_command_m = stats.max_abs_spool_command_m.max(spool.abs());
+        held.spool_command_m = spool;
+        let record = SampleRecord {
+            step: k,
+            time_s: t,
+            reference: reference_sample,
+            plant: truth,
+            measured,
+            control: out,
+            spool_command_m: spool,
+            load_force_n: f,
+        };
+        for o in observers.iter_mut() {
+            o.on_sample(&record);
+        }
+        stats.samples += 1;
+        stats.final_time_s = t;
+        if k == last {
+            break;
+        }
+        let sys = ClosedLoop {
+            plant,
+            spool_m: spool,
+            disturbance,
+        };
+        let t_next = (k + 1) as f64 * ts;
+        integrate_rk4(&sys, t, t_next, config.substeps, &mut x).map_err(|e| match e {
+            OdeError::NonFinite { time_s, component } => SimError::NonFinite {
+                plant: plant.name(),
+                state: plant.state_names().get(component).copied().unwrap_or("?"),
+                time_s,
+            },
+            other => SimError::Ode(other),
+        })?;
+        stats.rk4_steps += config.substeps as u64;
+    }
+    stats.rhs_evaluations = 4 * stats.rk4_steps;
+    for o in observers.iter_mut() {
+        o.finish();
+    }
+    Ok(stats)
+}
