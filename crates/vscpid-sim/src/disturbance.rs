@@ -33,7 +33,8 @@ pub enum DisturbanceSpec {
         time_s: f64,
         /// Final force (N), positive opposes extension.
         force_n: f64,
-        /// Rise time (s), `>= 0`; 0 is an ideal step (see the module docs).
+        /// Rise time (s), `>= 0`; 0 (the default) is an ideal step (see the module docs).
+        #[serde(default)]
         ramp_s: f64,
     },
     /// `kind = "ramp"`: `rate_n_per_s * (t - start_s)` on `[start_s, end_s]`, held after.
@@ -47,13 +48,15 @@ pub enum DisturbanceSpec {
     },
     /// `kind = "sinusoid"`: `amplitude_n * sin(2π f (t - start_s) + phase_rad)` from `start_s`.
     Sinusoid {
-        /// Start (s), `>= 0`.
+        /// Start (s), `>= 0`; default 0.
+        #[serde(default)]
         start_s: f64,
         /// Amplitude (N).
         amplitude_n: f64,
         /// Frequency (Hz), `>= 0`.
         frequency_hz: f64,
-        /// Phase (rad).
+        /// Phase (rad); default 0.
+        #[serde(default)]
         phase_rad: f64,
     },
     /// `kind = "random"`: band-limited, seeded noise from `start_s` on, realised as a random-phase
@@ -61,15 +64,18 @@ pub enum DisturbanceSpec {
     /// equal amplitudes `std_n * sqrt(2/components)` (so the standard deviation is `std_n`).
     /// Smooth, with an analytic rate, and the same for a given seed.
     Random {
-        /// Start (s), `>= 0`.
+        /// Start (s), `>= 0`; default 0.
+        #[serde(default)]
         start_s: f64,
         /// Standard deviation (N), `>= 0`.
         std_n: f64,
         /// Upper band edge (Hz), `> 0`.
         bandwidth_hz: f64,
-        /// Number of sinusoids, 1 to 1024.
+        /// Number of sinusoids, 1 to 1024; default 32.
+        #[serde(default = "default_components")]
         components: u32,
-        /// Seed of the ChaCha8 generator.
+        /// Seed of the ChaCha8 generator; default 0.
+        #[serde(default)]
         seed: u64,
     },
     /// `kind = "friction_change"`: Coulomb friction times `factor` from `time_s` on.
@@ -78,11 +84,27 @@ pub enum DisturbanceSpec {
         time_s: f64,
         /// Scale factor on the Coulomb friction, `>= 0`.
         factor: f64,
-        /// Nominal Coulomb friction (N) used for the paper model's equivalent force, `>= 0`.
+        /// Nominal Coulomb friction (N) used for the paper model's equivalent force, `>= 0`;
+        /// default 100 (the two-chamber default).
+        #[serde(default = "default_coulomb")]
         coulomb_friction_n: f64,
-        /// Velocity scale of the `tanh` regularisation (m/s), `> 0` (paper model only).
+        /// Velocity scale of the `tanh` regularisation (m/s), `> 0` (paper model only);
+        /// default 0.01.
+        #[serde(default = "default_v_scale")]
         velocity_scale_m_s: f64,
     },
+}
+
+fn default_components() -> u32 {
+    32
+}
+
+fn default_coulomb() -> f64 {
+    100.0
+}
+
+fn default_v_scale() -> f64 {
+    0.01
 }
 
 /// The state seen by a velocity-dependent load (the paper model's friction equivalent).

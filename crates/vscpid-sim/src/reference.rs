@@ -361,33 +361,39 @@ pub enum ReferenceSpec {
     },
     /// `kind = "step"`.
     Step {
-        /// Step instant (s), `>= 0`.
+        /// Step instant (s), `>= 0`; default 0.
+        #[serde(default)]
         time_s: f64,
-        /// Value before the step (m).
+        /// Value before the step (m); default 0.
+        #[serde(default)]
         initial_m: f64,
         /// Height (m).
         height_m: f64,
     },
     /// `kind = "smooth_step"` (quintic, minimum jerk).
     SmoothStep {
-        /// Start (s), `>= 0`.
+        /// Start (s), `>= 0`; default 0.
+        #[serde(default)]
         start_s: f64,
         /// Duration (s), `> 0`.
         duration_s: f64,
-        /// Value before (m).
+        /// Value before (m); default 0.
+        #[serde(default)]
         initial_m: f64,
         /// Height (m).
         height_m: f64,
     },
     /// `kind = "sinusoid"`: `offset + A sin(2πft + φ)`.
     Sinusoid {
-        /// Offset (m).
+        /// Offset (m); default 0.
+        #[serde(default)]
         offset_m: f64,
         /// Amplitude (m).
         amplitude_m: f64,
-        /// Frequency (Hz), `>= 0`.
+        /// Frequency (Hz), `>= 0` and `< rate_hz / 2`.
         frequency_hz: f64,
-        /// Phase (rad).
+        /// Phase (rad); default 0.
+        #[serde(default)]
         phase_rad: f64,
     },
     /// `kind = "csv"`: a file with header `time_s,position_m`; a relative path is resolved
@@ -396,4 +402,122 @@ pub enum ReferenceSpec {
         /// Path of the CSV file.
         path: String,
     },
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn num_diff(r: &Reference, t: f64) -> [f64; 3] {
+        let h = 1e-5;
+        let (a, b) = (r.sample(t - h), r.sample(t + h));
+        [
+            (b.position_m - a.position_m) / (2.0 * h),
+            (b.velocity_m_s - a.velocity_m_s) / (2.0 * h),
+            (b.acceleration_m_s2 - a.acceleration_m_s2) / (2.0 * h),
+        ]
+    }
+
+    #[test]
+    fn sinusoid_derivatives_are_analytic() {
+        let r = Reference::Sinusoid {
+            offset_m: 0.1,
+            amplitude_m: 0.05,
+            frequency_hz: 1.0,
+            phase_rad: 0.3,
+        };
+        let s = r.sample(0.0);
+        let w = 2.0 * PI;
+        assert!((s.position_m - (0.1 + 0.05 * 0.3f64.sin())).abs() < 1e-15);
+        assert!((s.velocity_m_s - 0.05 * w * 0.3f64.cos()).abs() < 1e-15);
+        assert!((s.jerk_m_s3 + 0.05 * w.powi(3) * 0.3f64.cos()).abs() < 1e-12);
+        let d = num_diff(&r, 0.37);
+        let s = r.sample(0.37);
+        assert!((d[0] - s.velocity_m_s).abs() < 1e-6);
+        assert!((d[1] - s.acceleration_m_s2).abs() < 1e-5);
+        assert!((d[2] - s.jerk_m_s3).abs() < 1e-3);
+    }
+
+    #[test]
+    fn smooth_step_ends_and_derivatives() {
+        let r = Reference::SmoothStep {
+            start_s: 0.5,
+            duration_s: 0.4,
+            initial_m: 0.01,
+            height_m: 0.02,
+        };
+        assert_eq!(r.sample(0.5).position_m, 0.01);
+        assert_eq!(r.sample(0.9).position_m, 0.03);
+        // Midpoint: half the height, peak velocity 15/8 H/T, zero acceleration.
+        let m = r.sample(0.7);
+        assert!((m.position_m - 0.02).abs() < 1e-15);
+        assert!((m.velocity_m_s - 15.0 / 8.0 * 0.02 / 0.4).abs() < 1e-14);
+        assert!(m.acceleration_m_s2.abs() < 1e-12);
+        let d = num_diff(&r, 0.61);
+        let s = r.sample(0.61);
+        assert!((d[0] - s.velocity_m_s).abs() < 1e-8);
+        assert!((d[1] - s.acceleration_m_s2).abs() < 1e-6);
+        assert!((d[2] - s.jerk_m_s3).abs() < 1e-4);
+    }
+
+    #[test]
+    fn step_is_inclusive_at_its_time() {
+        let r = Reference::Step {
+            time_s: 0.1,
+            initial_m: 0.0,
+            height_m: 0.02,
+        };
+        assert_eq!(r.sample(0.0999).position_m, 0.0);
+        assert_eq!(r.sample(0.1).position_m, 0.02);
+        assert_eq!(r.step_info(), Some((0.1, 0.0, 0.02)));
+    }
+
+    #[test]
+    fn spline_is_exact_for_a_line_and_close_for_a_sine() {
+        let t: Vec<f64> = (0..11).map(|k| k as f64 * 0.1).collect();
+        let y: Vec<f64> = t.iter().map(|t| 0.01 + 0.2 * t).collect();
+        let s = TableReference::try_new(t, y).unwrap();
+        let v = s.sample(0.437);
+        assert!((v.position_m - (0.01 + 0.2 * 0.437)).abs() < 1e-15);
+        assert!((v.velocity_m_s - 0.2).abs() < 1e-13 && v.acceleration_m_s2.abs() < 1e-11);
+        let t: Vec<f64> = (0..=200).map(|k| k as f64 * 0.01).collect();
+        let y: Vec<f64> = t.iter().map(|t| (2.0 * PI * t).sin()).collect();
+        let s = TableReference::try_new(t, y).unwrap();
+        let v = s.sample(1.234);
+        let w = 2.0 * PI;
+        assert!((v.position_m - (w * 1.234).sin()).abs() < 1e-6);
+        assert!((v.velocity_m_s - w * (w * 1.234).cos()).abs() < 1e-3);
+        assert!((v.acceleration_m_s2 + w * w * (w * 1.234).sin()).abs() < 2e-2);
+        // Held outside the table.
+        assert_eq!(
+            s.sample(5.0),
+            ReferenceSample::at_rest(s.sample(2.0).position_m)
+        );
+    }
+
+    #[test]
+    fn table_errors() {
+        assert_eq!(
+            TableReference::try_new(vec![0.0], vec![0.0]),
+            Err(TableError::TooShort(1))
+        );
+        assert!(matches!(
+            TableReference::try_new(vec![0.0, 0.0], vec![0.0, 1.0]),
+            Err(TableError::NotIncreasing { row: 2, .. })
+        ));
+        let csv = "time_s,position_m\n0,0\n0.5,x\n";
+        assert!(matches!(
+            TableReference::from_csv_reader(csv.as_bytes()),
+            Err(TableError::Csv(_))
+        ));
+        let csv = "t,y\n0,0\n1,1\n";
+        assert!(TableReference::from_csv_reader(csv.as_bytes()).is_err());
+        let csv = "time_s,position_m\n0,0\n1,0.01\n2,0\n";
+        assert_eq!(
+            TableReference::from_csv_reader(csv.as_bytes())
+                .unwrap()
+                .len(),
+            3
+        );
+    }
 }

@@ -249,3 +249,286 @@ where
     }
     Ok(stats)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::disturbance::DisturbanceSpec;
+    use crate::observer::Recorder;
+    use vscpid_plant::PlantOutputs;
+
+    /// `x0' = (xv - x0)/τ` (a first-order lag driven by the spool), `x1' = FL` (integrates the load).
+    struct Lag {
+        tau: f64,
+    }
+
+    impl Plant<2> for Lag {
+        fn name(&self) -> &'static str {
+            "lag"
+        }
+        fn state_names(&self) -> [&'static str; 2] {
+            ["x", "load_integral"]
+        }
+        fn rest_state(&self, position_m: f64, _: f64) -> [f64; 2] {
+            [position_m, 0.0]
+        }
+        fn derivatives(&self, _: f64, x: &[f64; 2], input: &PlantInput, dx: &mut [f64; 2]) {
+            dx[0] = (input.spool_command_m - x[0]) / self.tau;
+            dx[1] = input.load_force_n;
+        }
+        fn outputs(&self, x: &[f64; 2], input: &PlantInput) -> PlantOutputs {
+            PlantOutputs {
+                position_m: x[0],
+                velocity_m_s: (input.spool_command_m - x[0]) / self.tau,
+                acceleration_m_s2: x[1],
+                spool_position_m: input.spool_command_m,
+                ..PlantOutputs::default()
+            }
+        }
+    }
+
+    /// `x' = x²`: blows up at `t = 1/x0`.
+    struct Blowup;
+
+    impl Plant<1> for Blowup {
+        fn name(&self) -> &'static str {
+            "blowup"
+        }
+        fn state_names(&self) -> [&'static str; 1] {
+            ["x"]
+        }
+        fn rest_state(&self, p: f64, _: f64) -> [f64; 1] {
+            [p]
+        }
+        fn derivatives(&self, _: f64, x: &[f64; 1], _: &PlantInput, dx: &mut [f64; 1]) {
+            dx[0] = x[0] * x[0];
+        }
+        fn outputs(&self, x: &[f64; 1], _: &PlantInput) -> PlantOutputs {
+            PlantOutputs {
+                position_m: x[0],
+                ..PlantOutputs::default()
+            }
+        }
+    }
+
+    /// `u = kp (r - y)`.
+    struct Proportional(f64);
+
+    impl ControlLaw<f64> for Proportional {
+        fn update(&mut self, s: &TrackingSignals<f64>, _: f64) -> ControlOutput<f64> {
+            let mut out = ControlOutput::safe(vscpid_control::Fault::None);
+            out.u = self.0 * (s.reference_position - s.position);
+            out.pd_term = out.u;
+            out
+        }
+        fn reset(&mut self) {}
+    }
+
+    fn cfg(rate: f64, duration: f64, unit: f64) -> RunConfig {
+        RunConfig {
+            sample_rate_hz: rate,
+            substeps: 4,
+            duration_s: duration,
+            spool_m_per_unit: unit,
+        }
+    }
+
+    #[test]
+    fn zoh_rk4_matches_the_exact_discrete_closed_loop() {
+        // Exact ZOH discretisation: x_{k+1} = a x_k + (1-a) u_k, a = exp(-Ts/τ), u_k = kp (r - x_k),
+        // so x_k = x_ss + (x_0 - x_ss) q^k with q = a - (1-a) kp, x_ss = kp r / (1 + kp).
+        let (tau, ts, kp, r) = (0.05f64, 1e-3f64, 3.0f64, 0.02f64);
+        let a = (-ts / tau).exp();
+        let q = a - (1.0 - a) * kp;
+        let xss = kp * r / (1.0 + kp);
+        for (unit, gain) in [(1.0, kp), (1e-3, kp * 1e3)] {
+            let mut rec = Recorder::default();
+            run(
+                &[PlantPhase {
+                    start_s: 0.0,
+                    plant: Lag { tau },
+                }],
+                [0.0, 0.0],
+                &Reference::Constant { position_m: r },
+                &Disturbance::none(),
+                &mut Sensing::Ideal,
+                &mut Proportional(gain),
+                &cfg(1.0 / ts, 0.5, unit),
+                &mut [&mut rec],
+            )
+            .unwrap();
+            assert_eq!(rec.records.len(), 501);
+            for s in &rec.records {
+                let exact = xss + (0.0 - xss) * q.powi(s.step as i32);
+                assert!(
+                    (s.plant.position_m - exact).abs() < 1e-12,
+                    "k={} {}",
+                    s.step,
+                    s.plant.position_m
+                );
+                assert!((s.spool_command_m - kp * (r - s.plant.position_m)).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn samples_land_exactly_on_k_ts() {
+        let rate = 3000.0;
+        let ts = 1.0 / rate;
+        let mut rec = Recorder::default();
+        let stats = run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Lag { tau: 0.1 },
+            }],
+            [0.0, 0.0],
+            &Reference::Constant { position_m: 0.0 },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(1.0),
+            &cfg(rate, 0.1, 1.0),
+            &mut [&mut rec],
+        )
+        .unwrap();
+        assert_eq!(stats.samples, 301);
+        assert_eq!(stats.rk4_steps, 1200);
+        for (k, s) in rec.records.iter().enumerate() {
+            assert_eq!(s.time_s, k as f64 * ts);
+        }
+        assert_eq!(stats.final_time_s, 300.0 * ts);
+    }
+
+    #[test]
+    fn load_is_evaluated_continuously_inside_the_rhs() {
+        // ∫ A sin(ωt) dt = A (1 - cos ωt)/ω; a load held at the samples would be off by O(Ts).
+        let (amp, f) = (50.0, 7.0);
+        let w = 2.0 * std::f64::consts::PI * f;
+        let dist = Disturbance::from_specs(
+            &[DisturbanceSpec::Sinusoid {
+                start_s: 0.0,
+                amplitude_n: amp,
+                frequency_hz: f,
+                phase_rad: 0.0,
+            }],
+            true,
+        );
+        let mut rec = Recorder::default();
+        run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Lag { tau: 0.1 },
+            }],
+            [0.0, 0.0],
+            &Reference::Constant { position_m: 0.0 },
+            &dist,
+            &mut Sensing::Ideal,
+            &mut Proportional(0.0),
+            &cfg(100.0, 1.0, 1.0),
+            &mut [&mut rec],
+        )
+        .unwrap();
+        for s in &rec.records {
+            let exact = amp * (1.0 - (w * s.time_s).cos()) / w;
+            assert!(
+                (s.plant.acceleration_m_s2 - exact).abs() < 1e-6,
+                "t={}",
+                s.time_s
+            );
+            assert!((s.load_force_n - amp * (w * s.time_s).sin()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn plant_schedule_switches_at_the_first_sample_at_or_after_its_time() {
+        // τ changes at 0.2049 s → takes effect at the sample 0.205 s (rate 1 kHz).
+        let ts = 1e-3;
+        let plants = [
+            PlantPhase {
+                start_s: 0.0,
+                plant: Lag { tau: 0.05 },
+            },
+            PlantPhase {
+                start_s: 0.2049,
+                plant: Lag { tau: 0.01 },
+            },
+        ];
+        let mut rec = Recorder::default();
+        run(
+            &plants,
+            [0.0, 0.0],
+            &Reference::Constant { position_m: 1.0 },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(1.0),
+            &cfg(1.0 / ts, 0.3, 1.0),
+            &mut [&mut rec],
+        )
+        .unwrap();
+        let (a1, a2) = ((-ts / 0.05f64).exp(), (-ts / 0.01f64).exp());
+        let mut x = 0.0;
+        for s in &rec.records {
+            assert!((s.plant.position_m - x).abs() < 1e-11, "k={}", s.step);
+            let a = if s.step >= 205 { a2 } else { a1 };
+            x = a * x + (1.0 - a) * (1.0 - x);
+        }
+    }
+
+    #[test]
+    fn blow_up_names_the_state_and_time() {
+        let err = run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Blowup,
+            }],
+            [1.0],
+            &Reference::Constant { position_m: 0.0 },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(0.0),
+            &cfg(100.0, 3.0, 1.0),
+            &mut [],
+        )
+        .unwrap_err();
+        match err {
+            SimError::NonFinite {
+                plant,
+                state,
+                time_s,
+            } => {
+                assert_eq!((plant, state), ("blowup", "x"));
+                assert!((0.95..1.5).contains(&time_s), "{time_s}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(err.to_string().contains("state `x`"));
+    }
+
+    #[test]
+    fn invalid_run_config_is_rejected() {
+        let bad = run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Blowup,
+            }],
+            [1.0],
+            &Reference::Constant { position_m: 0.0 },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(0.0),
+            &RunConfig {
+                sample_rate_hz: 0.0,
+                substeps: 1,
+                duration_s: 1.0,
+                spool_m_per_unit: 1.0,
+            },
+            &mut [],
+        );
+        assert!(matches!(
+            bad,
+            Err(SimError::InvalidConfig {
+                field: "sample_rate_hz",
+                ..
+            })
+        ));
+    }
+}

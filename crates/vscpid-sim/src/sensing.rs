@@ -43,19 +43,38 @@ pub enum SensingSpec {
     Ideal,
     /// `kind = "realistic"`.
     Realistic {
-        /// Standard deviation of the position noise (m), `>= 0`.
+        /// Standard deviation of the position noise (m), `>= 0`; default 1e-6.
+        #[serde(default = "d_noise")]
         position_noise_std_m: f64,
-        /// Quantisation step (m), `>= 0` (0 = none).
+        /// Quantisation step (m), `>= 0` (0 = none); default 1e-6 (a 1 µm encoder).
+        #[serde(default = "d_resolution")]
         position_resolution_m: f64,
-        /// Bandwidth of the α-β-γ estimator (Hz), `> 0` and `< rate_hz / 2`.
+        /// Bandwidth of the α-β-γ estimator (Hz), `> 0` and `< rate_hz / 2`; default 200.
+        #[serde(default = "d_bandwidth")]
         estimator_bandwidth_hz: f64,
-        /// Whether chamber pressures are sensed (recorded only).
+        /// Whether chamber pressures are sensed (recorded only); default false.
+        #[serde(default)]
         pressure_sensing: bool,
-        /// Standard deviation of the pressure noise (Pa), `>= 0`.
+        /// Standard deviation of the pressure noise (Pa), `>= 0`; default 1e4.
+        #[serde(default = "d_pnoise")]
         pressure_noise_std_pa: f64,
-        /// Noise seed.
+        /// Noise seed; default 0.
+        #[serde(default)]
         seed: u64,
     },
+}
+
+fn d_noise() -> f64 {
+    1e-6
+}
+fn d_resolution() -> f64 {
+    1e-6
+}
+fn d_bandwidth() -> f64 {
+    200.0
+}
+fn d_pnoise() -> f64 {
+    1e4
 }
 
 /// The α-β-γ (triple-integrator observer) gains for a triple pole `p` (see the module docs).
