@@ -270,3 +270,59 @@ fn scaling_and_return_pressure() {
     let (p1, p2) = m.implied_chamber_pressures(1.0e6, Direction::Retraction);
     assert!(rel((p1 - 3.0e5).sqrt() * 0.75, (PS - p2).sqrt() * 1.0) < 1e-12);
 }
+
+/// Retraction branch at `xv → 0⁻`: `λ³ + γ_r A2² λ` with `γ_r A2² = βe A2² (1+n³)/(M n³ V2)`;
+/// the branch switch changes ω² by `V1/(n V2)` (= 1/n² for (23)).
+#[test]
+fn paper_linearisation_retraction_branch() {
+    let m = model(frictionless());
+    let n = 0.75f64;
+    let n3 = n.powi(3);
+    let u = -1e-12;
+    let input = PlantInput {
+        spool_command_m: u,
+        ..Default::default()
+    };
+    let j = jacobian(&m, &[0.0; 3], &input, &[1e-6, 1e-6, 1e-3]);
+    let c = char_poly(&j);
+    let expected = 1.4e9 * A2 * A2 * (1.0 + n3) / (100.0 * n3 * 1.5e-4);
+    assert!(rel(c[1], expected) < 1e-6, "{} vs {}", c[1], expected);
+    let ext = 1.4e9 * A1 * A1 * (1.0 + n3) / (100.0 * 2.0e-4);
+    assert!(rel(c[1] / ext, 2.0e-4 / (n * 1.5e-4)) < 1e-6);
+    assert!(rel(c[1] / ext, 1.0 / (n * n)) < 1e-6);
+}
+
+/// The steady flow of (3) under load is `Kq(pL) xv - Kc pL` with `Kq` already evaluated at
+/// `pL`: `A1 v = Kq(pL) xv (1 - pL/(2(ps - pL)))`, not the eq. (2) nonlinear `Kq(pL) xv`.
+#[test]
+fn steady_flow_of_eq3_under_load_counts_kc_twice() {
+    let b = 340.0;
+    let m = model(PaperParamsSpec {
+        stiffness_n_per_m: 0.0,
+        ..PaperParamsSpec::paper_eq23()
+    });
+    let (xv, fl) = (1.0e-3, 0.2 * PS * A1); // pL ≈ 0.2 ps + B v / A1
+    let mut x = m.rest_state(0.0, fl);
+    rk4(
+        &m,
+        &mut x,
+        &PlantInput {
+            spool_command_m: xv,
+            load_force_n: fl,
+            ..Default::default()
+        },
+        1e-5,
+        0.6,
+    );
+    let v = x[1];
+    let pl = (fl + b * v) / A1;
+    let n3 = 0.75f64.powi(3);
+    let kq = CDW * (2.0 * (PS - pl) / (RHO * (1.0 + n3))).sqrt();
+    let eq3 = kq * xv * (1.0 - pl / (2.0 * (PS - pl))) / A1;
+    assert!(rel(v, eq3) < 1e-6, "{v} vs {eq3}");
+    let eq2 = kq * xv / A1;
+    assert!(
+        v < 0.9 * eq2,
+        "eq. (3) is well below the nonlinear flow: {v} vs {eq2}"
+    );
+}
