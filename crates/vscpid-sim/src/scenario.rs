@@ -799,13 +799,9 @@ impl Scenario {
             return Err(invalid("metrics.settling_fraction", f, "in (0, 1)"));
         }
         pos("metrics.tracking_band_m", m.tracking_band_m)?;
-        non_neg("metrics.reversal_window_s", m.reversal_window_s)?;
-        if m.reversal_window_s > d {
-            return Err(invalid(
-                "metrics.reversal_window_s",
-                m.reversal_window_s,
-                "<= duration_s",
-            ));
+        let w = m.reversal_window_s;
+        if !(w.is_finite() && (0.0..=1.0).contains(&w)) {
+            return Err(invalid("metrics.reversal_window_s", w, "in [0, 1]"));
         }
         non_neg("metrics.phase_skip_s", m.phase_skip_s)?;
         Ok(())
