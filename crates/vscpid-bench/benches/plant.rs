@@ -10,7 +10,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use vscpid_bench::{paper_model, Held};
+use vscpid_bench::{paper_model, two_chamber_model, Held};
 use vscpid_ode::rk4_step;
 use vscpid_plant::{Plant, PlantInput};
 
@@ -69,6 +69,15 @@ fn bench_plants(c: &mut Criterion) {
         [0.03, 0.2, 0.5],
     ];
     bench_model(c, &paper, &s);
+    let two = two_chamber_model();
+    let r0 = two.rest_state(0.0, 0.0);
+    let r1 = two.rest_state(0.02, 500.0);
+    let moving = |mut r: [f64; 6], v: f64| {
+        r[1] = v;
+        r
+    };
+    let s6 = [r0, moving(r1, 0.05), moving(r0, -0.1), moving(r1, 0.2)];
+    bench_model(c, &two, &s6);
 }
 
 criterion_group! {

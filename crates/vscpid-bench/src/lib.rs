@@ -23,7 +23,12 @@ use vscpid_control::{
     VscpidConfig, VscpidGains, Vspid, VspidConfig, VspidGains,
 };
 use vscpid_ode::OdeSystem;
-use vscpid_plant::{PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput};
+use vscpid_plant::{
+    PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput, TwoChamberModel, TwoChamberParams,
+    TwoChamberSpec,
+};
+use vscpid_sim::scenario::PlantModelKind;
+use vscpid_sim::{builtin, Scenario};
 
 /// Controller sample period used by the fixtures (s): 1 kHz.
 pub const SAMPLE_PERIOD_S: f64 = 1.0e-3;
@@ -47,6 +52,30 @@ impl<P: Plant<N> + ?Sized, const N: usize> OdeSystem<N> for Held<'_, P> {
 /// The paper's model with the parameters of eq. (23).
 pub fn paper_model() -> PaperModel {
     PaperModel::new(PaperParams::try_new(PaperParamsSpec::paper_eq23()).expect("eq. (23) is valid"))
+}
+
+/// The two-chamber model with its defaults matched to the paper (`TwoChamberSpec::paper_defaults`).
+pub fn two_chamber_model() -> TwoChamberModel {
+    TwoChamberModel::new(
+        TwoChamberParams::try_new(TwoChamberSpec::paper_defaults()).expect("defaults are valid"),
+    )
+}
+
+/// The 2 experiments × 2 plant models of `vscpid reproduce` (each scenario holds the three
+/// controllers PID, VSPID, VSCPID: 12 runs in all), as `(label, scenario)`.
+pub fn reproduction_scenarios() -> Vec<(String, Scenario)> {
+    let mut out = Vec::new();
+    for name in ["paper-static", "paper-dynamic"] {
+        for (model, tag) in [
+            (PlantModelKind::Paper, "paper"),
+            (PlantModelKind::Twochamber, "twochamber"),
+        ] {
+            let mut s = builtin(name).expect("built-in scenario");
+            s.plant.model = model;
+            out.push((format!("{name}/{tag}"), s));
+        }
+    }
+    out
 }
 
 /// One of the four laws, boxed in an enum so a benchmark can iterate over them.

@@ -18,10 +18,14 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use vscpid_bench::{laws, paper_model, signal_cycle, Held, SAMPLE_PERIOD_S};
+use vscpid_bench::{
+    laws, paper_model, reproduction_scenarios, signal_cycle, two_chamber_model, Held,
+    SAMPLE_PERIOD_S,
+};
 use vscpid_control::{Real, TrackingSignals};
 use vscpid_ode::{integrate_rk4, rk4_step};
 use vscpid_plant::{Plant, PlantInput};
+use vscpid_sim::{run_scenario, Observer, SampleRecord, Scenario};
 
 /// Counts allocations (alloc, alloc_zeroed and realloc) made by the current thread.
 struct Counting;
@@ -129,6 +133,8 @@ fn plant_steps_allocate_nothing<P: Plant<N>, const N: usize>(plant: &P, x0: [f64
 fn plant_derivatives_and_rk4_steps_allocate_nothing() {
     let paper = paper_model();
     plant_steps_allocate_nothing(&paper, paper.rest_state(0.0, 0.0));
+    let two = two_chamber_model();
+    plant_steps_allocate_nothing(&two, two.rest_state(0.0, 0.0));
 }
 
 /// A hand-written closed loop (no simulator): VSCPID in mm of spool on the paper model,
@@ -171,4 +177,55 @@ fn hand_written_closed_loop_allocates_nothing() {
     let (n2, y2) = allocations(|| closed_loop(1000));
     assert!(y1.is_finite() && y2.is_finite());
     assert_eq!((n1, n2), (0, 0));
+}
+
+/// A non-allocating observer: folds every sample into a checksum.
+#[derive(Default)]
+struct Checksum {
+    samples: u64,
+    sum: f64,
+}
+
+impl Observer for Checksum {
+    fn on_sample(&mut self, r: &SampleRecord) {
+        self.samples += 1;
+        self.sum += r.plant.position_m + r.control.u;
+    }
+}
+
+/// Allocations of one `run_scenario` of `scenario` shortened to `samples` samples.
+fn run_allocations(scenario: &Scenario, controller: usize, samples: usize) -> (u64, u64) {
+    let mut s = scenario.clone();
+    s.duration_s = samples as f64 / s.sample.rate_hz;
+    let mut obs = Checksum::default();
+    let (n, r) = allocations(|| {
+        let mut list: [&mut dyn Observer; 1] = [&mut obs];
+        run_scenario(&s, controller, &mut list)
+    });
+    let summary = r.expect("run");
+    assert_eq!(summary.stats.samples, obs.samples);
+    assert!(obs.sum.is_finite());
+    (n, obs.samples)
+}
+
+#[test]
+fn simulator_allocations_do_not_grow_with_steps() {
+    // Every reproduction scenario (both experiments, both plant models), every controller, over
+    // N and 2N samples (0.3 s, 0.6 s) and over the full 2 s, which also crosses the load step
+    // at 1 s: the three counts must be equal (the set-up allocates, the steps do not).
+    let n = 3000;
+    for (label, s) in reproduction_scenarios() {
+        for c in 0..s.controllers.len() {
+            let (a1, k1) = run_allocations(&s, c, n);
+            let (a2, k2) = run_allocations(&s, c, 2 * n);
+            let full = (s.duration_s * s.sample.rate_hz).round() as usize;
+            let (a3, k3) = run_allocations(&s, c, full);
+            assert!(k2 > k1 && k3 > k2);
+            assert_eq!(
+                (a1, a2, a3),
+                (a1, a1, a1),
+                "{label} controller {c}: allocations grow with steps ({k1}, {k2}, {k3} samples)"
+            );
+        }
+    }
 }
