@@ -20,6 +20,7 @@ pub mod output;
 pub mod plot;
 pub mod runs;
 pub mod sampling;
+pub mod sim;
 pub mod spec;
 pub mod stats;
 pub mod summary;

@@ -419,6 +419,12 @@ pub struct MonteCarloSpec {
     /// Default seed (the command line's `--seed` wins).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seed: Option<u64>,
+    /// Controllers to compare, by display name (default: every controller of the scenario).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controllers: Option<Vec<String>>,
+    /// Metrics to record (default: `rmse`, `max_abs`, `iae`; see `docs/robustness.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub metrics: Option<Vec<String>>,
     /// Uncertain `ParameterScaling` factors.
     #[serde(default)]
     pub parameters: Parameters,

@@ -1,0 +1,433 @@
+//! The bridge to `vscpid-sim`: an [`Evaluator`] that runs a scenario's controllers on a drawn
+//! [`Sample`], and the built-in robustness study of the paper's dynamic experiment.
+
+use rand::RngCore;
+use vscpid_plant::ParameterScaling;
+use vscpid_sim::disturbance::DisturbanceSpec;
+use vscpid_sim::scenario::PlantModelKind;
+use vscpid_sim::sensing::SensingSpec;
+use vscpid_sim::{run_scenario, Metrics, Scenario};
+
+use crate::exec::Evaluator;
+use crate::runs::ControllerOutcome;
+use crate::sampling::{run_rng, LoadForce, Sample};
+use crate::spec::{
+    split_scenario, Distribution, LoadStepSpec, MonteCarloSpec, Parameters, SplitScenario,
+};
+use crate::StudyError;
+
+/// Slot of the sensing-noise seed in the per-run stream (after the factors and the load).
+const SLOT_NOISE_SEED: u64 = 9;
+
+/// A metric a study can record; every one is "smaller is better".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MetricKind {
+    /// `rmse`: root-mean-square tracking error (m).
+    Rmse,
+    /// `max_abs`: largest |e| (m).
+    MaxAbs,
+    /// `iae`: ∫|e| dt (m·s).
+    Iae,
+    /// `ise`: ∫e² dt (m²·s).
+    Ise,
+    /// `itae`: ∫t|e| dt (m·s²).
+    Itae,
+    /// `steady_state`: |mean e| over the last 10 % (m).
+    SteadyState,
+    /// `disturbance_peak`: largest |e| after the load step (m).
+    DisturbancePeak,
+    /// `recovery_time`: time to re-enter the tracking band after the load step (s; never = ∞).
+    RecoveryTime,
+    /// `settling_time`: settling time (s; never = ∞).
+    SettlingTime,
+    /// `phase_lag`: |phase lag| behind a sinusoidal reference (degrees).
+    PhaseLag,
+    /// `reversal_roughness`: error variation around velocity reversals (m/s).
+    ReversalRoughness,
+    /// `chattering`: Σ|Δu| per second (controller units/s).
+    Chattering,
+    /// `effort`: ∫|u| dt (controller units·s).
+    Effort,
+}
+
+impl MetricKind {
+    /// Every metric with its name.
+    pub const ALL: [(MetricKind, &'static str); 13] = [
+        (MetricKind::Rmse, "rmse"),
+        (MetricKind::MaxAbs, "max_abs"),
+        (MetricKind::Iae, "iae"),
+        (MetricKind::Ise, "ise"),
+        (MetricKind::Itae, "itae"),
+        (MetricKind::SteadyState, "steady_state"),
+        (MetricKind::DisturbancePeak, "disturbance_peak"),
+        (MetricKind::RecoveryTime, "recovery_time"),
+        (MetricKind::SettlingTime, "settling_time"),
+        (MetricKind::PhaseLag, "phase_lag"),
+        (MetricKind::ReversalRoughness, "reversal_roughness"),
+        (MetricKind::Chattering, "chattering"),
+        (MetricKind::Effort, "effort"),
+    ];
+
+    /// The default metrics of a study.
+    pub const DEFAULT: [MetricKind; 3] = [MetricKind::Rmse, MetricKind::MaxAbs, MetricKind::Iae];
+
+    /// Parses a metric name; the error lists the known names.
+    pub fn parse(name: &str, field: &str) -> Result<Self, StudyError> {
+        Self::ALL
+            .iter()
+            .find(|(_, n)| *n == name)
+            .map(|(k, _)| *k)
+            .ok_or_else(|| {
+                StudyError::invalid(
+                    field,
+                    format!("{name:?}"),
+                    format!(
+                        "one of {}",
+                        Self::ALL
+                            .iter()
+                            .map(|(_, n)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })
+    }
+
+    /// The name.
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(k, _)| *k == self)
+            .map(|(_, n)| *n)
+            .unwrap_or("?")
+    }
+
+    /// The value from a run's metrics; `Err` when the metric is undefined for the scenario.
+    pub fn value(self, m: &Metrics) -> Result<f64, String> {
+        let undefined = |what: &str| Err(format!("metric {what} is undefined for this scenario"));
+        Ok(match self {
+            MetricKind::Rmse => m.rmse_m,
+            MetricKind::MaxAbs => m.max_abs_error_m,
+            MetricKind::Iae => m.iae_m_s,
+            MetricKind::Ise => m.ise_m2_s,
+            MetricKind::Itae => m.itae_m_s2,
+            MetricKind::SteadyState => m.steady_state_error_m.abs(),
+            MetricKind::DisturbancePeak => match m.disturbance_peak_error_m {
+                Some(v) => v,
+                None => return undefined("disturbance_peak"),
+            },
+            MetricKind::RecoveryTime => m.recovery_time_s.unwrap_or(f64::INFINITY),
+            MetricKind::SettlingTime => m.settling_time_s.unwrap_or(f64::INFINITY),
+            MetricKind::PhaseLag => match m.phase_lag_deg {
+                Some(v) => v.abs(),
+                None => return undefined("phase_lag"),
+            },
+            MetricKind::ReversalRoughness => match m.reversal_roughness_m_per_s {
+                Some(v) => v,
+                None => return undefined("reversal_roughness"),
+            },
+            MetricKind::Chattering => m.chattering_u_per_s,
+            MetricKind::Effort => m.effort_abs_u_s,
+        })
+    }
+}
+
+/// Nominal largest force the cylinder can push: supply pressure times cap-side area (N).
+pub fn max_force_n(s: &Scenario) -> f64 {
+    match s.plant.model {
+        PlantModelKind::Paper => s.plant.paper.supply_pressure_pa * s.plant.paper.cap_area_m2,
+        PlantModelKind::Twochamber => {
+            s.plant.twochamber.supply_pressure_pa * s.plant.twochamber.cap_area_m2
+        }
+    }
+}
+
+/// The scenario of one run: `[uncertainty]` set to the sample's factors (composed with the
+/// scenario's own), the load step replaced by the drawn one, the sensing noise re-seeded from
+/// `(seed, index)`.
+pub fn scenario_for_sample(base: &Scenario, sample: &Sample, seed: u64) -> Scenario {
+    let mut s = base.clone();
+    let f = sample.factors;
+    let u = base.uncertainty;
+    s.uncertainty = ParameterScaling {
+        bulk_modulus: u.bulk_modulus * f[0],
+        supply_pressure: u.supply_pressure * f[1],
+        mass: u.mass * f[2],
+        viscous_damping: u.viscous_damping * f[3],
+        stiffness: u.stiffness * f[4],
+        leakage: u.leakage * f[5],
+        coulomb_friction: u.coulomb_friction * f[6],
+    };
+    if let Some(load) = sample.load {
+        let ramp_s = base
+            .disturbance
+            .iter()
+            .find_map(|d| match d {
+                DisturbanceSpec::LoadStep { ramp_s, .. } => Some(*ramp_s),
+                _ => None,
+            })
+            .unwrap_or(1e-3);
+        let force_n = match load.force {
+            LoadForce::FractionOfMax(x) => x * max_force_n(base),
+            LoadForce::Newtons(x) => x,
+        };
+        s.disturbance
+            .retain(|d| !matches!(d, DisturbanceSpec::LoadStep { .. }));
+        s.disturbance.push(DisturbanceSpec::LoadStep {
+            time_s: load.time_s,
+            force_n,
+            ramp_s,
+        });
+    }
+    if let SensingSpec::Realistic { seed: noise, .. } = &mut s.sensing {
+        *noise = run_rng(seed, sample.index, SLOT_NOISE_SEED).next_u64();
+    }
+    s
+}
+
+/// Runs selected controllers of a scenario on each sample.
+#[derive(Clone, Debug)]
+pub struct SimEvaluator {
+    base: Scenario,
+    seed: u64,
+    controllers: Vec<(usize, String)>,
+    metrics: Vec<MetricKind>,
+}
+
+impl SimEvaluator {
+    /// An evaluator for `base` with the controllers and metrics chosen by `spec` (defaults: every
+    /// controller, [`MetricKind::DEFAULT`]). `seed` re-seeds the sensing noise per run.
+    pub fn new(base: Scenario, spec: &MonteCarloSpec, seed: u64) -> Result<Self, StudyError> {
+        base.validate()
+            .map_err(|e| StudyError::Setup(e.to_string()))?;
+        let names: Vec<String> = base.controllers.iter().map(|c| c.name()).collect();
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].contains(n) {
+                return Err(StudyError::Setup(format!(
+                    "two controllers are named {n:?}; give them distinct `name`s"
+                )));
+            }
+        }
+        let controllers: Vec<(usize, String)> = match &spec.controllers {
+            None => names.iter().cloned().enumerate().collect(),
+            Some(list) if list.is_empty() => {
+                return Err(StudyError::invalid(
+                    "montecarlo.controllers",
+                    "[]",
+                    "name at least one controller",
+                ))
+            }
+            Some(list) => list
+                .iter()
+                .map(|n| {
+                    names
+                        .iter()
+                        .position(|m| m == n)
+                        .map(|i| (i, n.clone()))
+                        .ok_or_else(|| {
+                            StudyError::invalid(
+                                "montecarlo.controllers",
+                                format!("{n:?}"),
+                                format!("one of the scenario's controllers: {}", names.join(", ")),
+                            )
+                        })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        let metrics = match &spec.metrics {
+            None => MetricKind::DEFAULT.to_vec(),
+            Some(list) if list.is_empty() => {
+                return Err(StudyError::invalid(
+                    "montecarlo.metrics",
+                    "[]",
+                    "name at least one metric",
+                ))
+            }
+            Some(list) => list
+                .iter()
+                .map(|m| MetricKind::parse(m, "montecarlo.metrics"))
+                .collect::<Result<_, _>>()?,
+        };
+        if controllers.is_empty() {
+            return Err(StudyError::Setup("the scenario has no controller".into()));
+        }
+        Ok(Self {
+            base,
+            seed,
+            controllers,
+            metrics,
+        })
+    }
+
+    /// The base scenario.
+    pub fn base(&self) -> &Scenario {
+        &self.base
+    }
+}
+
+impl Evaluator for SimEvaluator {
+    fn controllers(&self) -> Vec<String> {
+        self.controllers.iter().map(|(_, n)| n.clone()).collect()
+    }
+    fn metrics(&self) -> Vec<String> {
+        self.metrics.iter().map(|m| m.name().to_string()).collect()
+    }
+    fn evaluate(&self, sample: &Sample) -> Vec<ControllerOutcome> {
+        let s = scenario_for_sample(&self.base, sample, self.seed);
+        self.controllers
+            .iter()
+            .map(|(ci, _)| {
+                let r = run_scenario(&s, *ci, &mut []).map_err(|e| e.to_string())?;
+                self.metrics.iter().map(|m| m.value(&r.metrics)).collect()
+            })
+            .collect()
+    }
+}
+
+/// A scenario file parsed for a study: the simulator's scenario and the `[montecarlo]` section.
+#[derive(Clone, Debug)]
+pub struct StudyScenario {
+    /// The scenario (without `[montecarlo]`).
+    pub scenario: Scenario,
+    /// The section (default: nothing uncertain).
+    pub montecarlo: MonteCarloSpec,
+    /// Canonical text of the whole file, identifying the study.
+    pub canonical: String,
+}
+
+/// Parses a study scenario file's text: `[montecarlo]` is taken out and parsed here, the rest
+/// goes to `vscpid-sim`'s own parser (so its `deny_unknown_fields` still catches typos).
+pub fn parse_study_scenario(
+    text: &str,
+    what: &str,
+    base_dir: Option<&std::path::Path>,
+) -> Result<StudyScenario, StudyError> {
+    let SplitScenario {
+        scenario,
+        montecarlo,
+        canonical,
+    } = split_scenario(text, what)?;
+    let rest = toml::to_string(&scenario).map_err(|e| StudyError::Parse {
+        what: what.into(),
+        message: e.to_string(),
+    })?;
+    let mut sc = Scenario::from_toml_str(&rest).map_err(|e| StudyError::Parse {
+        what: what.into(),
+        message: e.to_string(),
+    })?;
+    sc.base_dir = base_dir.map(std::path::Path::to_path_buf);
+    Ok(StudyScenario {
+        scenario: sc,
+        montecarlo: montecarlo.unwrap_or_default(),
+        canonical,
+    })
+}
+
+/// The `[montecarlo]` section of the built-in robustness study: `βe ±20 %`, `ps ±10 %`,
+/// `M ±50 %` (uniform), and a load step at 1 s of `U(0, 0.3)·ps·A1`.
+pub fn robustness_spec() -> MonteCarloSpec {
+    let u = |low: f64, high: f64| Some(Distribution::Uniform { low, high });
+    MonteCarloSpec {
+        parameters: Parameters {
+            bulk_modulus: u(0.8, 1.2),
+            supply_pressure: u(0.9, 1.1),
+            mass: u(0.5, 1.5),
+            ..Parameters::default()
+        },
+        load_step: Some(LoadStepSpec {
+            force_fraction: u(0.0, 0.3),
+            force_n: None,
+            time_s: Distribution::Fixed { value: 1.0 },
+        }),
+        ..MonteCarloSpec::default()
+    }
+}
+
+/// The built-in robustness study: the paper's dynamic experiment (`builtin("paper-dynamic")`)
+/// on the two-chamber model, with [`robustness_spec`]. Returned as the text of a study scenario
+/// file (so that it can be written out, edited and rerun with `vscpid montecarlo`).
+pub fn robustness_scenario_toml() -> Result<String, StudyError> {
+    let mut s =
+        vscpid_sim::builtin("paper-dynamic").map_err(|e| StudyError::Setup(e.to_string()))?;
+    s.name = "robustness-dynamic-twochamber".into();
+    s.description =
+        "Robustness study: paper-dynamic on the two-chamber model, βe ±20 %, ps ±10 %, \
+                     M ±50 %, load step 0-30 % of ps·A1 at 1 s"
+            .into();
+    s.plant.model = PlantModelKind::Twochamber;
+    let mut text = s.to_toml_string();
+    #[derive(serde::Serialize)]
+    struct Wrap {
+        montecarlo: MonteCarloSpec,
+    }
+    text.push('\n');
+    text.push_str(
+        &toml::to_string(&Wrap {
+            montecarlo: robustness_spec(),
+        })
+        .map_err(|e| StudyError::Setup(e.to_string()))?,
+    );
+    Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robustness_scenario_parses_back() {
+        let text = robustness_scenario_toml().unwrap();
+        let st = parse_study_scenario(&text, "robustness", None).unwrap();
+        assert_eq!(st.montecarlo, robustness_spec());
+        assert_eq!(st.scenario.plant.model, PlantModelKind::Twochamber);
+        assert!(max_force_n(&st.scenario) > 1e4);
+    }
+
+    #[test]
+    fn unknown_scenario_keys_still_fail_in_the_simulator() {
+        let e = parse_study_scenario("duration_z = 1.0\n[montecarlo]\nruns = 2\n", "x.toml", None)
+            .unwrap_err();
+        assert!(e.to_string().contains("duration_z"), "{e}");
+    }
+
+    #[test]
+    fn sample_scenario_applies_factors_and_load() {
+        let st = parse_study_scenario(&robustness_scenario_toml().unwrap(), "r", None).unwrap();
+        let sample = Sample {
+            index: 3,
+            factors: [1.1, 0.95, 1.4, 1.0, 1.0, 1.0, 1.0],
+            load: Some(crate::sampling::LoadDraw {
+                force: LoadForce::FractionOfMax(0.2),
+                time_s: 1.0,
+            }),
+        };
+        let s = scenario_for_sample(&st.scenario, &sample, 1);
+        assert_eq!(s.uncertainty.mass, 1.4);
+        assert_eq!(s.uncertainty.supply_pressure, 0.95);
+        let steps: Vec<_> = s
+            .disturbance
+            .iter()
+            .filter(|d| matches!(d, DisturbanceSpec::LoadStep { .. }))
+            .collect();
+        assert_eq!(steps.len(), 1);
+        if let DisturbanceSpec::LoadStep { force_n, .. } = steps[0] {
+            assert!((force_n - 0.2 * max_force_n(&st.scenario)).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn unknown_metric_and_controller_are_errors() {
+        let st = parse_study_scenario(&robustness_scenario_toml().unwrap(), "r", None).unwrap();
+        let mut spec = st.montecarlo.clone();
+        spec.metrics = Some(vec!["rmse".into(), "rsme".into()]);
+        let e = SimEvaluator::new(st.scenario.clone(), &spec, 1).unwrap_err();
+        assert!(
+            e.to_string().contains("montecarlo.metrics") && e.to_string().contains("rsme"),
+            "{e}"
+        );
+        let mut spec = st.montecarlo.clone();
+        spec.controllers = Some(vec!["LQR".into()]);
+        let e = SimEvaluator::new(st.scenario.clone(), &spec, 1).unwrap_err();
+        assert!(e.to_string().contains("VSCPID"), "{e}");
+    }
+}
