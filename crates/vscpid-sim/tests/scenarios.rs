@@ -522,3 +522,33 @@ proptest! {
         }
     }
 }
+
+/// The study quoted in docs/scenarios.md (`cargo test --release -- --ignored --nocapture`).
+#[test]
+#[ignore = "slow: reruns the built-ins at 10, 20, 40, 80 kHz"]
+fn default_rate_convergence_study() {
+    for name in builtin_names() {
+        let s = builtin(name).unwrap();
+        for (i, c) in s.controllers.iter().enumerate() {
+            let mut one = s.clone();
+            one.controllers = vec![c.clone()];
+            match convergence_study(&one, 3) {
+                Ok(study) => println!("{name} {} (#{i}): {study:?}", c.name()),
+                Err(e) => println!("{name} {} (#{i}): {e}", c.name()),
+            }
+        }
+    }
+}
+
+#[test]
+fn the_full_example_in_the_docs_parses_and_runs() {
+    let doc = std::fs::read_to_string(examples_dir().join("../docs/scenarios.md")).unwrap();
+    let start =
+        doc.find("## Full example\n```toml\n").unwrap() + "## Full example\n```toml\n".len();
+    let end = start + doc[start..].find("```").unwrap();
+    let mut s = Scenario::from_toml_str(&doc[start..end]).unwrap();
+    s.duration_s = 0.05;
+    for i in 0..s.controllers.len() {
+        run_scenario(&s, i, &mut []).unwrap();
+    }
+}
