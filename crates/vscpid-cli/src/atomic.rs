@@ -56,11 +56,6 @@ impl AtomicFile {
         })
     }
 
-    /// The final path.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
     /// Flushes, syncs and renames the temporary onto the final name.
     pub fn commit(mut self) -> Result<()> {
         let writer = self.writer.take().expect("AtomicFile committed twice");

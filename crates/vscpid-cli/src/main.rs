@@ -3,17 +3,11 @@
 //! Commands live one per module under `commands/`; this file only parses the command line and
 //! reports errors (on stderr, with a non-zero exit code).
 
-// Wired into the commands as vscpid-sim and vscpid-stability land.
-#[allow(dead_code)]
 mod atomic;
 mod commands;
-#[allow(dead_code)]
 mod plot;
-#[allow(dead_code)]
 mod progress;
-#[allow(dead_code)]
 mod report;
-#[allow(dead_code)]
 mod verdict;
 
 use std::process::ExitCode;
@@ -52,7 +46,6 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let ctx = commands::Context { quiet: cli.quiet };
-    let _ = ctx.quiet;
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(&ctx, &args),
         Command::Run(args) => commands::run::execute(&ctx, &args),
@@ -63,8 +56,15 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err}");
+            // Library errors often repeat their source in their own message: print each cause
+            // only when it adds something.
+            let mut last = err.to_string();
             for cause in err.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let text = cause.to_string();
+                if !last.contains(&text) {
+                    eprintln!("  caused by: {text}");
+                }
+                last = text;
             }
             ExitCode::FAILURE
         }

@@ -181,6 +181,21 @@ fn class_of(cell: &str) -> &'static str {
     }
 }
 
+/// A number for tables: 4 decimals in `[1e-3, 1e5)`, scientific outside, `0` for zero.
+pub fn num(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.is_nan() {
+        "NaN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.into()
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// Escapes text for HTML.
 pub fn escape(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
@@ -294,6 +309,15 @@ mod tests {
             svg: "<?xml version=\"1.0\"?>\n<svg><text>time [s]</text></svg>".into(),
         });
         r
+    }
+
+    #[test]
+    fn numbers_are_compact() {
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.23456), "1.2346");
+        assert_eq!(num(3.8e17), "3.800e17");
+        assert_eq!(num(-2.5e-5), "-2.500e-5");
+        assert_eq!(num(f64::INFINITY), "inf");
     }
 
     #[test]

@@ -13,6 +13,8 @@
 
 use std::fmt;
 
+use crate::report::num;
+
 /// The controllers compared by the paper.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Law {
@@ -60,9 +62,9 @@ pub struct RunMetrics {
     pub disturbance_peak_error_m: f64,
     /// Time from the disturbance step until |e| is back in band (s); `+inf` when never.
     pub disturbance_recovery_time_s: f64,
-    /// Phase lag of the position behind a sinusoidal reference (s or deg; compared by |·|).
+    /// Phase lag of the position behind a sinusoidal reference (deg; compared by |·|).
     pub phase_lag: f64,
-    /// Error roughness near motion reversals (dimensionless index).
+    /// Error roughness near motion reversals (m/s: total variation of e per second).
     pub reversal_roughness: f64,
     /// max |e| while extending (m).
     pub max_abs_error_extension_m: f64,
@@ -195,6 +197,10 @@ enum Unit {
     Mm,
     /// Seconds.
     S,
+    /// Metres per second shown as mm/s.
+    MmPerS,
+    /// Degrees.
+    Deg,
     /// Plain number.
     Plain,
 }
@@ -205,9 +211,11 @@ fn show(v: Option<f64>, unit: Unit) -> String {
         Some(x) if x.is_infinite() => "never".to_string(),
         Some(x) if x.is_nan() => "n/a".to_string(),
         Some(x) => match unit {
-            Unit::Mm => format!("{:.4} mm", x * 1e3),
-            Unit::S => format!("{x:.4} s"),
-            Unit::Plain => format!("{x:.4}"),
+            Unit::Mm => format!("{} mm", num(x * 1e3)),
+            Unit::S => format!("{} s", num(x)),
+            Unit::MmPerS => format!("{} mm/s", num(x * 1e3)),
+            Unit::Deg => format!("{} deg", num(x)),
+            Unit::Plain => num(x),
         },
     }
 }
@@ -230,6 +238,9 @@ pub fn better(a: Option<f64>, b: Option<f64>, factor: f64) -> bool {
     }
 }
 
+/// Factors `(winner, loser)` of a plain comparison.
+const ONE: (f64, f64) = (1.0, 1.0);
+
 /// The comparisons of one claim, being built.
 struct Builder<'a> {
     runs: &'a [&'a ExperimentRuns],
@@ -244,7 +255,8 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Adds "`winner`'s metric × factor < `loser`'s" on experiment `exp` (index into `runs`).
+    /// Adds "`wf` × `winner`'s metric < `lf` × `loser`'s" on experiment `exp` (index into
+    /// `runs`).
     #[allow(clippy::too_many_arguments)]
     fn compare(
         &mut self,
@@ -254,19 +266,25 @@ impl<'a> Builder<'a> {
         unit: Unit,
         winner: Law,
         loser: Law,
-        factor: f64,
+        (wf, lf): (f64, f64),
     ) {
         let a = self.runs[exp].get(winner).metrics().map(metric);
         let b = self.runs[exp].get(loser).metrics().map(metric);
-        let passed = better(a, b, factor);
-        let op = if passed { "<" } else { "not <" };
-        let lhs = if factor == 1.0 {
-            format!("{} {}", winner.label(), show(a, unit))
-        } else {
-            format!("{factor:.3} × {} {}", winner.label(), show(a, unit))
+        let passed = better(a.map(|x| x * wf), b.map(|x| x * lf), 1.0);
+        let side = |f: f64, law: Law, v: Option<f64>| {
+            if f == 1.0 {
+                format!("{} {}", law.label(), show(v, unit))
+            } else {
+                format!("{f} × {} {}", law.label(), show(v, unit))
+            }
         };
+        let op = if passed { "<" } else { "is not below" };
         self.checks.push(Check {
-            description: format!("{label}: {lhs} {op} {} {}", loser.label(), show(b, unit)),
+            description: format!(
+                "{label}: {} {op} {}",
+                side(wf, winner, a),
+                side(lf, loser, b)
+            ),
             passed,
         });
     }
@@ -321,7 +339,7 @@ pub fn claim1(stat: &ExperimentRuns) -> ClaimOutcome {
             Unit::Mm,
             law,
             Law::Pid,
-            1.0,
+            ONE,
         );
         b.compare(
             0,
@@ -330,7 +348,7 @@ pub fn claim1(stat: &ExperimentRuns) -> ClaimOutcome {
             Unit::S,
             law,
             Law::Pid,
-            1.0,
+            ONE,
         );
     }
     b.finish(
@@ -362,7 +380,7 @@ pub fn claim2(stat: &ExperimentRuns) -> ClaimOutcome {
         description: format!(
             "static |sse|: VSPID {} {} 1 % of set-point height {}",
             show(v, Unit::Mm),
-            if passed { ">" } else { "not >" },
+            if passed { ">" } else { "is not above" },
             show(Some(threshold), Unit::Mm)
         ),
         passed,
@@ -374,7 +392,7 @@ pub fn claim2(stat: &ExperimentRuns) -> ClaimOutcome {
         Unit::Mm,
         Law::Vscpid,
         Law::Vspid,
-        2.0,
+        (2.0, 1.0),
     );
     b.finish(
         2,
@@ -400,7 +418,7 @@ pub fn claim3(stat: &ExperimentRuns) -> ClaimOutcome {
             Unit::S,
             law,
             Law::Pid,
-            1.0,
+            ONE,
         );
     }
     b.finish(
@@ -425,10 +443,10 @@ pub fn claim4(dynamic: &ExperimentRuns) -> ClaimOutcome {
             0,
             "dynamic |phase lag|",
             |m| m.phase_lag.abs(),
-            Unit::Plain,
+            Unit::Deg,
             Law::Vscpid,
             other,
-            1.0,
+            ONE,
         );
     }
     for other in [Law::Pid, Law::Vspid] {
@@ -439,7 +457,7 @@ pub fn claim4(dynamic: &ExperimentRuns) -> ClaimOutcome {
             Unit::Mm,
             Law::Vscpid,
             other,
-            1.0,
+            ONE,
         );
     }
     b.finish(
@@ -465,10 +483,10 @@ pub fn claim5(dynamic: &ExperimentRuns) -> ClaimOutcome {
             0,
             "dynamic reversal roughness",
             |m| m.reversal_roughness.abs(),
-            Unit::Plain,
+            Unit::MmPerS,
             Law::Vscpid,
             other,
-            1.0,
+            ONE,
         );
     }
     for other in [Law::Pid, Law::Vspid] {
@@ -479,7 +497,7 @@ pub fn claim5(dynamic: &ExperimentRuns) -> ClaimOutcome {
             Unit::Plain,
             Law::Vscpid,
             other,
-            1.0,
+            ONE,
         );
     }
     b.finish(
@@ -492,7 +510,7 @@ pub fn claim5(dynamic: &ExperimentRuns) -> ClaimOutcome {
 
 /// Rule of claim 6.
 pub const RULE6: &str = "Both experiments. RMSE(VSCPID) < RMSE of PID and of VSPID in the static \
-and in the dynamic experiment (4); static settling time(VSCPID) ≤ 1.05 × that of PID and of VSPID \
+and in the dynamic experiment (4); static settling time(VSCPID) < 1.05 × that of PID and of VSPID \
 (2); static disturbance peak |e| of VSCPID < that of PID and of VSPID (2): 8 comparisons. All → \
 holds; some → partly; none → does not hold.";
 
@@ -502,11 +520,10 @@ pub fn claim6(stat: &ExperimentRuns, dynamic: &ExperimentRuns) -> ClaimOutcome {
     let mut b = Builder::new(&runs);
     for (i, name) in [(0, "static RMSE"), (1, "dynamic RMSE")] {
         for other in [Law::Pid, Law::Vspid] {
-            b.compare(i, name, |m| m.rmse_m, Unit::Mm, Law::Vscpid, other, 1.0);
+            b.compare(i, name, |m| m.rmse_m, Unit::Mm, Law::Vscpid, other, ONE);
         }
     }
     for other in [Law::Pid, Law::Vspid] {
-        // "≤ 1.05 × other" is "VSCPID / 1.05 < other" up to equality at the boundary.
         b.compare(
             0,
             "static settling time (2 %), 5 % tolerance",
@@ -514,7 +531,7 @@ pub fn claim6(stat: &ExperimentRuns, dynamic: &ExperimentRuns) -> ClaimOutcome {
             Unit::S,
             Law::Vscpid,
             other,
-            1.0 / 1.05,
+            (1.0, 1.05),
         );
     }
     for other in [Law::Pid, Law::Vspid] {
@@ -525,7 +542,7 @@ pub fn claim6(stat: &ExperimentRuns, dynamic: &ExperimentRuns) -> ClaimOutcome {
             Unit::Mm,
             Law::Vscpid,
             other,
-            1.0,
+            ONE,
         );
     }
     b.finish(

@@ -1,14 +1,126 @@
-//! `vscpid run`.
+//! `vscpid run`: every controller of a scenario file, with CSVs, metrics, plots and a report.
+
+use std::path::PathBuf;
 
 use anyhow::Result;
 
+use super::common::{self, file_stem, Job};
+use super::stability::theorem1;
 use super::Context;
+use crate::atomic;
+use crate::report::{Block, Report};
 
 /// Arguments of `vscpid run`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+#[command(
+    long_about = "Run every controller of a scenario file (each separately, in parallel) \
+and write into --out:\n\
+  {scenario}_{controller}.csv   one row per controller sample (the simulator's CSV columns)\n\
+  metrics.csv                   one row per controller: every metric, SI units\n\
+  {scenario}_trajectories.svg, {scenario}_errors.svg, {scenario}_control.svg\n\
+  report.md, report.html        metric table, figures and the Theorem 1 check (for VSCPID)\n\n\
+Every file is written under a temporary name and renamed when complete."
+)]
+pub struct Args {
+    /// Scenario TOML file (or the name of a built-in: paper-static, paper-dynamic).
+    pub scenario: PathBuf,
+    /// Output directory (created if missing) [default: out/run/{scenario}].
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+}
 
 /// Runs the command.
-pub fn execute(_ctx: &Context, _args: &Args) -> Result<()> {
-    anyhow::bail!("`vscpid run` is not implemented yet")
+pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
+    let scenario = common::load_scenario(&args.scenario)?;
+    let stem = if scenario.name.trim().is_empty() {
+        args.scenario
+            .file_stem()
+            .map_or("scenario".to_string(), |s| file_stem(&s.to_string_lossy()))
+    } else {
+        file_stem(&scenario.name)
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/run").join(&stem));
+    atomic::prepare_output_dir(&out)?;
+
+    let mut used = Vec::new();
+    let jobs: Vec<Job> = scenario
+        .controllers
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut name = file_stem(&c.name());
+            if used.contains(&name) {
+                name = format!("{name}-{i}");
+            }
+            used.push(name.clone());
+            Job {
+                scenario: scenario.clone(),
+                controller_index: i,
+                csv_path: out.join(format!("{stem}_{name}.csv")),
+            }
+        })
+        .collect();
+    let runs = common::execute_jobs(&jobs, "running", ctx.quiet)?;
+    let refs: Vec<&common::RunData> = runs.iter().collect();
+
+    let rows: Vec<(Vec<String>, &common::RunData)> = runs
+        .iter()
+        .map(|r| {
+            (
+                vec![scenario.name.clone(), r.model.clone(), r.controller.clone()],
+                r,
+            )
+        })
+        .collect();
+    common::write_metrics_csv(
+        &out.join("metrics.csv"),
+        &["scenario", "model", "controller"],
+        &rows,
+    )?;
+
+    let unit = common::output_unit(&scenario);
+    let mut report = Report::new(format!("vscpid run: {}", scenario.name));
+    report.push(Block::Para(scenario.description.clone()));
+    report.push(Block::Para(format!(
+        "Plant model: {}. Duration {} s, controller rate {} Hz, {} RK4 substeps. Controller output u in {unit}.",
+        runs.first().map_or("?", |r| r.model.as_str()),
+        scenario.duration_s,
+        scenario.sample.rate_hz,
+        scenario.sample.substeps
+    )));
+    report.push(Block::Heading(2, "Metrics".into()));
+    report.push(common::metrics_table(&refs, unit));
+    if let Some(notes) = common::failure_notes(&refs) {
+        report.push(notes);
+    }
+    report.push(Block::Heading(2, "Theorem 1".into()));
+    match theorem1(&scenario) {
+        Ok(t) => report.push(Block::Pre(t.to_text())),
+        Err(e) => report.push(Block::Para(format!("Not evaluated: {e:#}"))),
+    }
+    report.push(Block::Heading(2, "Figures".into()));
+    report.blocks.extend(common::standard_figures(
+        &out,
+        [
+            format!("{stem}_trajectories.svg"),
+            format!("{stem}_errors.svg"),
+            format!("{stem}_control.svg"),
+        ],
+        &scenario.name,
+        &refs,
+        unit,
+    )?);
+    report.push(Block::Heading(2, "Scenario".into()));
+    report.push(Block::Pre(scenario.to_toml_string()));
+    atomic::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
+    atomic::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
+
+    for r in &runs {
+        println!("{:>10}: {}", r.controller, r.status());
+    }
+    println!("wrote {}", out.display());
+    Ok(())
 }

@@ -1,14 +1,38 @@
-//! `vscpid scenario`.
+//! `vscpid scenario`: print a built-in scenario as complete TOML, or list the built-ins.
 
-use anyhow::Result;
+use anyhow::{bail, Result};
 
 use super::Context;
 
 /// Arguments of `vscpid scenario`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+#[command(
+    long_about = "Print a built-in scenario as complete TOML (every key, with its value), ready \
+to edit and pass to `vscpid run` or `vscpid stability`; or list the built-ins with --list.\n\n\
+Example: vscpid scenario paper-dynamic > my.toml"
+)]
+pub struct Args {
+    /// The built-in to print (paper-static or paper-dynamic).
+    #[arg(required_unless_present = "list", conflicts_with = "list")]
+    pub name: Option<String>,
+    /// List the built-in scenarios with their descriptions.
+    #[arg(long)]
+    pub list: bool,
+}
 
 /// Runs the command.
-pub fn execute(_ctx: &Context, _args: &Args) -> Result<()> {
-    anyhow::bail!("`vscpid scenario` is not implemented yet")
+pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
+    if args.list {
+        for name in vscpid_sim::builtin_names() {
+            let s = vscpid_sim::builtin(name)?;
+            println!("{name}\t{}", s.description);
+        }
+        return Ok(());
+    }
+    let Some(name) = &args.name else {
+        bail!("give a built-in name or --list");
+    };
+    let scenario = vscpid_sim::builtin(name)?;
+    print!("{}", scenario.to_toml_string());
+    Ok(())
 }

@@ -1,0 +1,334 @@
+//! End-to-end tests of the `vscpid` binary.
+
+use std::fs;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn vscpid(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vscpid"))
+        .args(args)
+        .output()
+        .expect("the vscpid binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn builtin_toml(name: &str) -> String {
+    let out = vscpid(&["scenario", name]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    text(&out.stdout)
+}
+
+/// Replaces the first line starting with `key =` (after `after`, if given) by `key = value`.
+fn set_key(toml: &str, after: Option<&str>, key: &str, value: &str) -> String {
+    let mut seen_after = after.is_none();
+    let mut done = false;
+    toml.lines()
+        .map(|line| {
+            if Some(line.trim()) == after {
+                seen_after = true;
+            }
+            if !done && seen_after && line.starts_with(&format!("{key} =")) {
+                done = true;
+                format!("{key} = {value}")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
+fn hidden_files(dir: &Path) -> Vec<String> {
+    fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in [
+        vec!["--help"],
+        vec!["reproduce", "--help"],
+        vec!["run", "--help"],
+        vec!["stability", "--help"],
+        vec!["scenario", "--help"],
+    ] {
+        let out = vscpid(&cmd);
+        assert!(out.status.success(), "{cmd:?}");
+        let help = text(&out.stdout);
+        assert!(help.contains("Usage"), "{cmd:?}: {help}");
+    }
+}
+
+#[test]
+fn scenario_lists_and_prints_complete_toml() {
+    let out = vscpid(&["scenario", "--list"]);
+    assert!(out.status.success());
+    let list = text(&out.stdout);
+    assert!(list.contains("paper-static") && list.contains("paper-dynamic"));
+    let toml = builtin_toml("paper-dynamic");
+    for key in [
+        "[plant.paper]",
+        "[reference]",
+        "kind = \"sinusoid\"",
+        "[[controllers]]",
+    ] {
+        assert!(toml.contains(key), "missing {key}");
+    }
+    let out = vscpid(&["scenario", "no-such"]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("paper-static"));
+}
+
+#[test]
+fn reproduce_writes_csvs_metrics_figures_and_verdicts() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("repro");
+    let out = vscpid(&["reproduce", "--quiet", "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+
+    for exp in ["static", "dynamic"] {
+        for model in ["paper", "twochamber"] {
+            for ctl in ["pid", "vspid", "vscpid"] {
+                let f = out_dir.join(format!("{exp}_{model}_{ctl}.csv"));
+                let csv = fs::read_to_string(&f).unwrap_or_else(|_| panic!("{f:?}"));
+                assert!(csv.starts_with("time_s,"), "{f:?}");
+                assert!(csv.lines().count() > 100, "{f:?}");
+            }
+        }
+    }
+
+    let metrics = fs::read_to_string(out_dir.join("metrics.csv")).unwrap();
+    let lines: Vec<&str> = metrics.lines().collect();
+    assert_eq!(lines.len(), 13);
+    assert!(lines[0].starts_with("experiment,model,controller,status,"));
+    for col in [
+        "rmse_m",
+        "settling_time_s",
+        "disturbance_peak_error_m",
+        "phase_lag_deg",
+    ] {
+        assert!(lines[0].contains(col), "missing column {col}");
+    }
+
+    let svgs: Vec<_> = fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    assert!(svgs.len() >= 8, "{} SVGs", svgs.len());
+    for fig in ["fig3", "fig4", "fig5", "fig6"] {
+        for model in ["paper", "twochamber"] {
+            let svg = svgs
+                .iter()
+                .find(|p| {
+                    let n = p.file_name().unwrap().to_string_lossy();
+                    n.starts_with(fig) && n.ends_with(&format!("_{model}.svg"))
+                })
+                .unwrap_or_else(|| panic!("no {fig} for {model}"));
+            let body = fs::read_to_string(svg).unwrap();
+            assert!(body.contains("<text"), "{svg:?} has no text");
+            assert!(body.contains("time [s]"), "{svg:?}");
+        }
+    }
+
+    let html = fs::read_to_string(out_dir.join("report.html")).unwrap();
+    assert!(html.contains("<svg"), "SVGs are inlined");
+    assert!(!html.contains("<img") && !html.contains("<link") && !html.contains("<script"));
+    for model in ["paper", "twochamber"] {
+        for n in 1..=6 {
+            let head = format!("Claim {n} ({model} model)");
+            let at = html.find(&head).unwrap_or_else(|| panic!("missing {head}"));
+            let rest = &html[at..];
+            let verdict = rest.find("Verdict: ").expect("a verdict follows");
+            let v = &rest[verdict + 9..];
+            assert!(
+                v.starts_with("holds") || v.starts_with("partly") || v.starts_with("does not hold"),
+                "{head}: {}",
+                &v[..40.min(v.len())]
+            );
+        }
+    }
+    let md = fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(md.contains("Theorem 1"));
+    assert!(md.contains("Rule: "));
+    assert!(hidden_files(&out_dir).is_empty(), "temporaries left behind");
+}
+
+#[test]
+fn run_writes_outputs_for_a_scenario_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = set_key(&builtin_toml("paper-dynamic"), None, "duration_s", "0.3");
+    let toml = set_key(&toml, None, "name", "\"short dyn\"");
+    let path = dir.path().join("short.toml");
+    fs::write(&path, toml).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = vscpid(&[
+        "run",
+        path.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for f in [
+        "short-dyn_pid.csv",
+        "short-dyn_vspid.csv",
+        "short-dyn_vscpid.csv",
+        "metrics.csv",
+        "short-dyn_trajectories.svg",
+        "short-dyn_errors.svg",
+        "report.md",
+        "report.html",
+    ] {
+        assert!(out_dir.join(f).is_file(), "missing {f}");
+    }
+    let md = fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(!md.contains("Claim 1"), "run reports have no claims");
+    assert_eq!(
+        fs::read_to_string(out_dir.join("metrics.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+}
+
+#[test]
+fn stability_prints_theorem1_for_both_directions() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("dyn.toml");
+    fs::write(&path, builtin_toml("paper-dynamic")).unwrap();
+    let out = vscpid(&["stability", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let s = text(&out.stdout);
+    for needle in [
+        "extension",
+        "retraction",
+        "C1:",
+        "C2:",
+        "C3:",
+        "h_min",
+        "α5",
+    ] {
+        assert!(s.contains(needle), "missing {needle} in\n{s}");
+    }
+    // A scenario without VSCPID is a clear error.
+    let toml = builtin_toml("paper-static");
+    let cut = toml.find("[[controllers]]\nkind = \"vspid\"").unwrap();
+    let end = toml.find("[metrics]").unwrap();
+    let pid_only = format!("{}{}", &toml[..cut], &toml[end..]);
+    fs::write(&path, pid_only).unwrap();
+    let out = vscpid(&["stability", path.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("vscpid"));
+}
+
+/// Each bad scenario exits non-zero, names the field, states the allowed range, and does not
+/// panic.
+#[test]
+fn bad_scenarios_fail_naming_the_field() {
+    let good = builtin_toml("paper-static");
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        (
+            "unknown key",
+            good.replacen("duration_s =", "bogus_key = 1\nduration_s =", 1),
+            &["bogus_key"],
+        ),
+        (
+            "negative mass",
+            set_key(&good, Some("[plant.paper]"), "mass_kg", "-5.0"),
+            &["mass_kg", "> 0"],
+        ),
+        (
+            "NaN duration",
+            set_key(&good, None, "duration_s", "nan"),
+            &["duration_s", "(0, 3600]"],
+        ),
+        (
+            "NaN gain",
+            set_key(&good, Some("kind = \"vscpid\""), "kp", "nan"),
+            &["controllers[2].kp", "finite"],
+        ),
+        (
+            "infinite sample rate",
+            set_key(&good, None, "rate_hz", "inf"),
+            &["rate_hz"],
+        ),
+        (
+            "wrong type",
+            set_key(&good, None, "duration_s", "\"two\""),
+            &["duration_s"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (what, toml, needles) in cases {
+        let path = dir.path().join("bad.toml");
+        fs::write(&path, &toml).unwrap();
+        for cmd in ["run", "stability"] {
+            let out_dir = dir.path().join("out");
+            let out = vscpid(
+                &[cmd, path.to_str().unwrap(), "--quiet"]
+                    .into_iter()
+                    .chain(if cmd == "run" {
+                        vec!["--out", out_dir.to_str().unwrap()]
+                    } else {
+                        vec![]
+                    })
+                    .collect::<Vec<_>>(),
+            );
+            let err = text(&out.stderr);
+            assert!(!out.status.success(), "{what} ({cmd}) was accepted");
+            assert_eq!(out.status.code(), Some(1), "{what} ({cmd}): {err}");
+            assert!(!err.contains("panicked"), "{what} ({cmd}) panicked: {err}");
+            for n in needles {
+                assert!(err.contains(n), "{what} ({cmd}): `{n}` not in: {err}");
+            }
+            assert!(
+                !out_dir.exists(),
+                "{what}: output written for a bad scenario"
+            );
+        }
+    }
+}
+
+#[test]
+fn unwritable_out_fails_cleanly_naming_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("plain-file");
+    fs::write(&file, b"not a directory").unwrap();
+    let bad = file.join("sub");
+    for cmd in [vec!["reproduce"], vec!["run", "paper-static"]] {
+        let mut args = cmd.clone();
+        args.extend(["--quiet", "--out", bad.to_str().unwrap()]);
+        let out = vscpid(&args);
+        let err = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{cmd:?}: {err}");
+        assert!(err.contains(bad.to_str().unwrap()), "{cmd:?}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    assert_eq!(fs::read(&file).unwrap(), b"not a directory");
+
+    // A read-only directory (only meaningful when not running as root, which bypasses modes).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.path().join("read-only");
+        fs::create_dir(&ro).unwrap();
+        fs::set_permissions(&ro, fs::Permissions::from_mode(0o555)).unwrap();
+        if fs::write(ro.join("probe"), b"").is_err() {
+            let out = vscpid(&["reproduce", "--quiet", "--out", ro.to_str().unwrap()]);
+            let err = text(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{err}");
+            assert!(err.contains(ro.to_str().unwrap()), "{err}");
+            assert_eq!(fs::read_dir(&ro).unwrap().count(), 0);
+        }
+        fs::set_permissions(&ro, fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}
