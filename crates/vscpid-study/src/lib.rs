@@ -24,6 +24,7 @@ pub mod sim;
 pub mod spec;
 pub mod stats;
 pub mod summary;
+pub mod tune;
 
 pub use error::StudyError;
 pub use exec::Evaluator;
