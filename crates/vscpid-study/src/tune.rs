@@ -262,7 +262,7 @@ impl Problem<'_> {
         let m = self.margins(&g);
         let violation: f64 = m
             .iter()
-            .map(|&r| (self.min_margin - r).max(0.0).min(1e3))
+            .map(|&r| (self.min_margin - r).clamp(0.0, 1e3))
             .sum();
         if violation > 0.0 || m.iter().any(|r| !r.is_finite() && *r < 0.0) {
             self.rejected.fetch_add(1, Ordering::Relaxed);
