@@ -174,6 +174,29 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         .map(|((m, _), c)| (*m, c.as_slice()))
         .collect();
     report.push(report::verdict_summary(&models));
+    let failed: Vec<String> = keys
+        .iter()
+        .zip(&runs)
+        .filter_map(|(k, r)| {
+            r.failure.as_ref().map(|why| {
+                format!(
+                    "{} in the {} experiment on the {} model {why}: it loses every comparison it is in.",
+                    k.law.label(),
+                    EXPERIMENTS[k.experiment].0,
+                    MODELS[k.model].0
+                )
+            })
+        })
+        .collect();
+    if failed.is_empty() {
+        report.push(Block::Para(
+            "Every run reached its end inside the cylinder's stroke without a controller fault."
+                .into(),
+        ));
+    } else {
+        report.push(Block::Para("Failed runs:".into()));
+        report.push(Block::List(failed));
+    }
 
     for (ei, (exp, builtin, fig_traj, fig_err)) in EXPERIMENTS.iter().enumerate() {
         report.push(Block::Heading(2, format!("{exp} experiment ({builtin})")));
