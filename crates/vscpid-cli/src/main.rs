@@ -41,6 +41,8 @@ enum Command {
     Stability(commands::stability::Args),
     /// Print a built-in scenario as complete TOML, or list the built-ins.
     Scenario(commands::scenario::Args),
+    /// Measure the simulator on this machine (Markdown table; `--cost-model` for the scaling).
+    Bench(commands::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run::execute(&ctx, &args),
         Command::Stability(args) => commands::stability::execute(&ctx, &args),
         Command::Scenario(args) => commands::scenario::execute(&ctx, &args),
+        Command::Bench(args) => commands::bench::execute(&ctx, &args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

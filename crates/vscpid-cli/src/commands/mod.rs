@@ -2,6 +2,7 @@
 //! each with an `Args` (clap) and an `execute(&Context, &Args)`.
 
 mod common;
+pub mod bench;
 pub mod reproduce;
 pub mod run;
 pub mod scenario;

@@ -1,0 +1,408 @@
+//! `vscpid bench`: how fast the simulator runs on this machine, as a Markdown table to paste
+//! into an issue; `--cost-model` adds how the time grows with simulated duration, sample rate,
+//! RK4 substeps and model fidelity; `--scenario FILE` times one scenario file (used by
+//! `bench/compare_scipy.py`).
+//!
+//! Wall-clock figures are the best of `--repeats` runs (the least disturbed by other work on the
+//! machine). They are measurements to read, never asserted by a test; the criterion suite in
+//! `crates/vscpid-bench` gives the same figures with confidence intervals (see
+//! `docs/performance.md`).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use vscpid_control::TrackingSignals;
+use vscpid_ode::{rk4_step, OdeSystem};
+use vscpid_plant::{
+    PaperModel, PaperParams, Plant, PlantInput, TwoChamberModel, TwoChamberParams, TwoChamberSpec,
+};
+use vscpid_sim::scenario::PlantModelKind;
+use vscpid_sim::{builtin, run_scenario, Scenario};
+
+use super::Context;
+
+/// Arguments of `vscpid bench`.
+#[derive(Debug, clap::Args)]
+#[command(
+    long_about = "Measure the simulator on this machine and print a Markdown table: for \
+each plant model at the default sample rate, simulated seconds per wall second, nanoseconds \
+per controller update and per RK4 substep, with the machine it ran on. Takes a few seconds.\n\n\
+--cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
+fidelity, and the fitted cost per sample and per substep.\n\
+--scenario FILE times every controller of a scenario file instead (--json for one JSON line)."
+)]
+pub struct Args {
+    /// Also measure the cost model (duration, sample rate, substeps, fidelity).
+    #[arg(long)]
+    pub cost_model: bool,
+    /// Time the runs of this scenario file (or built-in name) instead of the default table.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Repeats per measurement; the best is reported.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub repeats: u32,
+    /// With --scenario: print one JSON line (`best_run_s`, `samples`, ...) instead of Markdown.
+    #[arg(long, requires = "scenario")]
+    pub json: bool,
+}
+
+/// Runs the command.
+pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
+    let repeats = args.repeats as usize;
+    if let Some(path) = &args.scenario {
+        let scenario = load_scenario(path)?;
+        return time_scenario(&scenario, repeats, args.json);
+    }
+    println!("{}", machine_info());
+    println!();
+    println!("{}", default_table(repeats)?);
+    if args.cost_model {
+        println!();
+        println!("{}", cost_model(repeats)?);
+    }
+    Ok(())
+}
+
+/// A scenario file, or a built-in by name when no such file exists.
+fn load_scenario(path: &std::path::Path) -> Result<Scenario> {
+    if !path.exists() {
+        if let Some(s) = path.to_str().and_then(|n| builtin(n).ok()) {
+            return Ok(s);
+        }
+    }
+    Scenario::from_toml_file(path)
+        .with_context(|| format!("invalid scenario file {}", path.display()))
+}
+
+/// The machine: CPU model, logical cores, OS kernel, rustc, build profile.
+fn machine_info() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| std::env::consts::OS.into());
+    let rustc = std::process::Command::new("rustc")
+        .arg("--version")
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "rustc not found".into());
+    let profile = if cfg!(debug_assertions) {
+        "debug (figures are meaningless: use `cargo run --release`)"
+    } else {
+        "release"
+    };
+    format!(
+        "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}; {rustc} (PATH); \
+         vscpid {} {profile} build",
+        std::env::consts::OS,
+        env!("CARGO_PKG_VERSION"),
+    )
+}
+
+/// Best wall time (s) of `repeats` calls of `f`, and its last result.
+fn best_of<R>(repeats: usize, mut f: impl FnMut() -> Result<R>) -> Result<(f64, R)> {
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let t = Instant::now();
+        let r = f()?;
+        best = best.min(t.elapsed().as_secs_f64());
+        last = Some(r);
+    }
+    Ok((best, last.expect("at least one repeat")))
+}
+
+/// `paper-dynamic` on `model`, VSCPID only, `duration_s` long.
+fn dynamic_vscpid(model: PlantModelKind, duration_s: f64) -> Result<Scenario> {
+    let mut s = builtin("paper-dynamic")?;
+    s.plant.model = model;
+    s.duration_s = duration_s;
+    let idx = s
+        .controllers
+        .iter()
+        .position(|c| c.name() == "VSCPID")
+        .unwrap_or(s.controllers.len() - 1);
+    s.controllers = vec![s.controllers[idx].clone()];
+    Ok(s)
+}
+
+/// Best wall time (s) of one run of controller 0 of `s`, and its sample count.
+fn time_run(s: &Scenario, repeats: usize) -> Result<(f64, u64)> {
+    let (t, summary) = best_of(repeats, || {
+        run_scenario(s, 0, &mut []).with_context(|| format!("running {}", s.name))
+    })?;
+    Ok((t, summary.stats.samples))
+}
+
+/// `--scenario`: every controller of a file, sequentially; best total over `repeats`.
+fn time_scenario(s: &Scenario, repeats: usize, json: bool) -> Result<()> {
+    let (best, samples) = best_of(repeats, || {
+        let mut samples = 0;
+        for i in 0..s.controllers.len() {
+            samples += run_scenario(s, i, &mut [])
+                .with_context(|| format!("running {} controller {i}", s.name))?
+                .stats
+                .samples;
+        }
+        Ok(samples)
+    })?;
+    let simulated = s.duration_s * s.controllers.len() as f64;
+    if json {
+        println!(
+            "{{\"scenario\":{:?},\"controllers\":{},\"repeats\":{repeats},\"best_run_s\":{best},\
+             \"samples\":{samples},\"simulated_s\":{simulated}}}",
+            s.name,
+            s.controllers.len()
+        );
+    } else {
+        println!("{}", machine_info());
+        println!();
+        println!("| scenario | controllers | samples | best wall (ms) | simulated s / wall s |");
+        println!("|---|---:|---:|---:|---:|");
+        println!(
+            "| {} | {} | {samples} | {:.3} | {:.0} |",
+            s.name,
+            s.controllers.len(),
+            best * 1e3,
+            simulated / best
+        );
+    }
+    Ok(())
+}
+
+/// Tracking signals along the dynamic experiment's sinusoid with a small error.
+fn signal_cycle() -> Vec<TrackingSignals<f64>> {
+    let w = 2.0 * std::f64::consts::PI;
+    (0..64)
+        .map(|i| {
+            let ph = w * i as f64 / 64.0;
+            let (a, e) = (0.05, 1.0e-4 * (7.0 * ph).sin());
+            TrackingSignals {
+                reference_position: a * ph.sin(),
+                reference_velocity: a * w * ph.cos(),
+                reference_acceleration: -a * w * w * ph.sin(),
+                reference_jerk: -a * w * w * w * ph.cos(),
+                position: a * ph.sin() + e,
+                velocity: a * w * ph.cos() + 50.0 * e,
+                acceleration: -a * w * w * ph.sin() - 1000.0 * e,
+            }
+        })
+        .collect()
+}
+
+/// Nanoseconds per update of controller `index` of `s`, as the runner calls it (boxed, `dyn`).
+fn ns_per_update(s: &Scenario, index: usize, repeats: usize) -> Result<f64> {
+    const N: usize = 200_000;
+    let mut law = s.build_controller(index)?;
+    let sig = signal_cycle();
+    let dt = 1.0 / s.sample.rate_hz;
+    let (t, _) = best_of(repeats, || {
+        let mut acc = 0.0;
+        for k in 0..N {
+            acc += law.update(black_box(&sig[k & 63]), black_box(dt)).u;
+        }
+        Ok(black_box(acc))
+    })?;
+    Ok(t / N as f64 * 1e9)
+}
+
+struct Held<'a, P> {
+    plant: &'a P,
+    input: PlantInput,
+}
+
+impl<P: Plant<N>, const N: usize> OdeSystem<N> for Held<'_, P> {
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        self.plant.derivatives(t, x, &self.input, dx);
+    }
+}
+
+/// Nanoseconds per RK4 substep (4 right-hand sides) of `plant` at step `h`, from rest, with the
+/// spool command alternating in sign so that both flow directions are exercised.
+fn ns_per_rk4<P: Plant<N>, const N: usize>(plant: &P, h: f64, repeats: usize) -> Result<f64> {
+    const STEPS: usize = 100_000;
+    let x0 = plant.rest_state(0.0, 0.0);
+    let (t, _) = best_of(repeats, || {
+        let mut x = x0;
+        for k in 0..STEPS {
+            if k % 100 == 0 {
+                x = x0;
+            }
+            let u = if k & 1 == 0 { 2.0e-4 } else { -2.0e-4 };
+            let sys = Held {
+                plant,
+                input: PlantInput {
+                    spool_command_m: u,
+                    ..PlantInput::default()
+                },
+            };
+            rk4_step(&sys, black_box(k as f64 * h), black_box(h), &mut x);
+        }
+        Ok(black_box(x))
+    })?;
+    Ok(t / STEPS as f64 * 1e9)
+}
+
+fn paper_plant(s: &Scenario) -> Result<PaperModel> {
+    Ok(PaperModel::new(PaperParams::try_new(s.plant.paper)?))
+}
+
+fn two_chamber_plant(spec: TwoChamberSpec) -> Result<TwoChamberModel> {
+    Ok(TwoChamberModel::new(TwoChamberParams::try_new(spec)?))
+}
+
+/// The default table: both models at the default rate and substeps.
+fn default_table(repeats: usize) -> Result<String> {
+    let duration = 1.0;
+    let mut out = String::new();
+    let base = builtin("paper-dynamic")?;
+    let rate = base.sample.rate_hz;
+    let substeps = base.sample.substeps;
+    let h = 1.0 / rate / substeps as f64;
+    out.push_str(&format!(
+        "Closed loop `paper-dynamic` (VSCPID, u in mm), {rate:.0} Hz, {substeps} RK4 substeps \
+         ({:.1} µs), {duration} s simulated; best of {repeats}.\n\n",
+        h * 1e6
+    ));
+    out.push_str(
+        "| model | states | simulated s / wall s | µs / sample | ns / RK4 substep | ns / update (PID, VSPID, VSCPID) |\n",
+    );
+    out.push_str("|---|---:|---:|---:|---:|---|\n");
+    for (model, states) in [(PlantModelKind::Paper, 3), (PlantModelKind::Twochamber, 6)] {
+        let s = dynamic_vscpid(model, duration)?;
+        let (wall, samples) = time_run(&s, repeats)?;
+        let rk4 = match model {
+            PlantModelKind::Twochamber => {
+                ns_per_rk4(&two_chamber_plant(s.plant.twochamber)?, h, repeats)?
+            }
+            _ => ns_per_rk4(&paper_plant(&s)?, h, repeats)?,
+        };
+        let full = builtin("paper-dynamic")?;
+        let mut updates = Vec::new();
+        for i in 0..full.controllers.len() {
+            updates.push(format!("{:.1}", ns_per_update(&full, i, repeats)?));
+        }
+        let name = match model {
+            PlantModelKind::Twochamber => "two-chamber",
+            _ => "paper (eq. 3)",
+        };
+        out.push_str(&format!(
+            "| {name} | {states} | {:.0} | {:.2} | {rk4:.1} | {} |\n",
+            s.duration_s / wall,
+            wall / samples as f64 * 1e6,
+            updates.join(", ")
+        ));
+    }
+    Ok(out)
+}
+
+/// One cost-model point: wall ms of a VSCPID `paper-dynamic` run.
+struct Point {
+    label: String,
+    samples: u64,
+    substeps: usize,
+    simulated_s: f64,
+    wall_s: f64,
+}
+
+/// The cost model: three points each of duration, rate, substeps and fidelity.
+fn cost_model(repeats: usize) -> Result<String> {
+    let run = |label: String, s: &Scenario| -> Result<Point> {
+        let (wall_s, samples) = time_run(s, repeats)?;
+        Ok(Point {
+            label,
+            samples,
+            substeps: s.sample.substeps,
+            simulated_s: samples.saturating_sub(1) as f64 / s.sample.rate_hz,
+            wall_s,
+        })
+    };
+    let base = dynamic_vscpid(PlantModelKind::Paper, 1.0)?;
+    let mut groups: Vec<(&str, Vec<Point>)> = Vec::new();
+
+    let mut g = Vec::new();
+    for d in [0.5, 1.0, 2.0] {
+        let s = Scenario {
+            duration_s: d,
+            ..base.clone()
+        };
+        g.push(run(format!("{d} s"), &s)?);
+    }
+    groups.push(("simulated duration (10 kHz, 4 substeps, paper model)", g));
+
+    let mut g = Vec::new();
+    for r in [5_000.0, 10_000.0, 20_000.0] {
+        let mut s = base.clone();
+        s.sample.rate_hz = r;
+        g.push(run(format!("{:.0} kHz", r / 1e3), &s)?);
+    }
+    groups.push(("sample rate (1 s, 4 substeps, paper model)", g));
+
+    let mut g = Vec::new();
+    for n in [2, 4, 8] {
+        let mut s = base.clone();
+        s.sample.substeps = n;
+        g.push(run(format!("{n} substeps"), &s)?);
+    }
+    groups.push(("RK4 substeps per sample (1 s, 10 kHz, paper model)", g));
+
+    let mut g = Vec::new();
+    g.push(run("paper, 3 states".into(), &base)?);
+    let mut s = dynamic_vscpid(PlantModelKind::Twochamber, 1.0)?;
+    s.plant.twochamber = TwoChamberSpec::all_effects_off();
+    g.push(run("two-chamber, effects off, 6 states".into(), &s)?);
+    let s = dynamic_vscpid(PlantModelKind::Twochamber, 1.0)?;
+    g.push(run("two-chamber, all effects, 6 states".into(), &s)?);
+    groups.push(("model fidelity (1 s, 10 kHz, 4 substeps)", g));
+
+    let mut out = String::from(
+        "Cost model: `paper-dynamic`, VSCPID, best of each point. Expect \
+         `wall ≈ samples × (c_sample + substeps × c_rk4(model))`.\n\n",
+    );
+    out.push_str("| varied | point | samples | RK4 steps | wall (ms) | ns / sample | simulated s / wall s |\n");
+    out.push_str("|---|---|---:|---:|---:|---:|---:|\n");
+    for (what, points) in &groups {
+        for p in points {
+            let steps = p.samples.saturating_sub(1) * p.substeps as u64;
+            out.push_str(&format!(
+                "| {what} | {} | {} | {steps} | {:.2} | {:.0} | {:.0} |\n",
+                p.label,
+                p.samples,
+                p.wall_s * 1e3,
+                p.wall_s / p.samples as f64 * 1e9,
+                p.simulated_s / p.wall_s
+            ));
+        }
+    }
+    // Least-squares fit of ns/sample = c_sample + substeps × c_rk4 over the substeps points.
+    let sub = &groups[2].1;
+    let xs: Vec<f64> = sub.iter().map(|p| p.substeps as f64).collect();
+    let ys: Vec<f64> = sub
+        .iter()
+        .map(|p| p.wall_s / p.samples as f64 * 1e9)
+        .collect();
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let sxx: f64 = xs.iter().map(|x| (x - mx) * (x - mx)).sum();
+    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    out.push_str(&format!(
+        "\nFit over the substeps points (paper model): c_rk4 ≈ {slope:.0} ns per RK4 substep in \
+         the loop, c_sample ≈ {intercept:.0} ns per sample (controller, reference, load, \
+         outputs, metrics).\n"
+    ));
+    Ok(out)
+}
