@@ -1,8 +1,8 @@
 //! One module per command. Later commands (`bench`, `montecarlo`, `merge`, `tune`) go here too,
 //! each with an `Args` (clap) and an `execute(&Context, &Args)`.
 
-mod common;
 pub mod bench;
+mod common;
 pub mod reproduce;
 pub mod run;
 pub mod scenario;
