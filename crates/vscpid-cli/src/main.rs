@@ -43,6 +43,13 @@ enum Command {
     Scenario(commands::scenario::Args),
     /// Measure the simulator on this machine (Markdown table; `--cost-model` for the scaling).
     Bench(commands::bench::Args),
+    /// Paired Monte Carlo study of a scenario's controllers under parameter and load uncertainty
+    /// (`robustness`: the built-in study), optionally one shard of it.
+    Montecarlo(commands::montecarlo::Args),
+    /// Merge the shard folders of one Monte Carlo study into the unsharded result.
+    Merge(commands::merge::Args),
+    /// Tune the VSCPID gains for a metric subject to Theorem 1.
+    Tune(commands::tune::Args),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +61,9 @@ fn main() -> ExitCode {
         Command::Stability(args) => commands::stability::execute(&ctx, &args),
         Command::Scenario(args) => commands::scenario::execute(&ctx, &args),
         Command::Bench(args) => commands::bench::execute(&ctx, &args),
+        Command::Montecarlo(args) => commands::montecarlo::execute(&ctx, &args),
+        Command::Merge(args) => commands::merge::execute(&ctx, &args),
+        Command::Tune(args) => commands::tune::execute(&ctx, &args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

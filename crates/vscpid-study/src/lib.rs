@@ -18,6 +18,7 @@ pub mod exec;
 pub mod manifest;
 pub mod output;
 pub mod plot;
+pub mod robustness;
 pub mod runs;
 pub mod sampling;
 pub mod sim;

@@ -3,10 +3,13 @@
 
 pub mod bench;
 mod common;
+pub mod merge;
+pub mod montecarlo;
 pub mod reproduce;
 pub mod run;
 pub mod scenario;
 pub mod stability;
+pub mod tune;
 
 /// Options shared by every command.
 #[derive(Clone, Copy, Debug, Default)]

@@ -33,6 +33,13 @@ pub struct Args {
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Also run the built-in robustness study (`vscpid montecarlo robustness`) with this many
+    /// runs into `<out>/robustness` and add its summary and verdict to the report.
+    #[arg(long, value_name = "RUNS")]
+    pub robustness: Option<u64>,
+    /// Seed of the robustness study.
+    #[arg(long, default_value_t = 1)]
+    pub robustness_seed: u64,
 }
 
 /// The two experiments: file-name key, built-in scenario, figure numbers.
@@ -242,6 +249,17 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         for c in model_claims {
             report.blocks.extend(report::claim_blocks(model, c));
         }
+    }
+    if let Some(runs) = args.robustness {
+        let dir = out.join("robustness");
+        let blocks = super::montecarlo::robustness_blocks(
+            ctx,
+            runs,
+            args.robustness_seed,
+            &dir,
+            "robustness",
+        )?;
+        report.blocks.extend(blocks);
     }
     report.push(Block::Heading(2, "Metric definitions".into()));
     report.push(Block::Para(

@@ -1,0 +1,234 @@
+//! `vscpid montecarlo`: a paired Monte Carlo study of a scenario's controllers (see
+//! `docs/robustness.md`), and the robustness section of the reproduction report.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _, Result};
+use vscpid_study::robustness::{robustness_verdict, RobustnessVerdict};
+use vscpid_study::sim::{
+    parse_study_scenario, robustness_scenario_toml, SimEvaluator, StudyScenario,
+};
+use vscpid_study::summary::{file_stem, g};
+use vscpid_study::{run_study, RunOptions, Shard, Summary};
+
+use super::Context;
+use crate::progress;
+use crate::report::Block;
+
+/// Arguments of `vscpid montecarlo`.
+#[derive(Debug, clap::Args)]
+#[command(
+    long_about = "Run every controller of a scenario on the same N random samples of \
+the `[montecarlo]` section (uncertain ParameterScaling factors and load steps) and write:\n\n\
+  runs.csv        one row per run: the sample and every controller's metrics\n\
+  summary.csv     mean, std, p5/p50/p95, worst case per controller and metric\n\
+  pairwise.csv    win rates and Wilcoxon signed-rank tests per controller pair and metric\n\
+  summary.md      the same as tables; ecdf-<metric>.svg plots\n\
+  study.toml      seed, runs, shard, scenario hash (used by `vscpid merge`)\n\n\
+Run i draws from ChaCha8(seed) stream i: the files are identical whatever --threads and \
+--shard. SCENARIO may be `robustness`, the built-in study of the paper's dynamic experiment \
+on the two-chamber model."
+)]
+pub struct Args {
+    /// Scenario TOML file with a `[montecarlo]` section, or `robustness`.
+    pub scenario: PathBuf,
+    /// Number of runs of the whole study (default: `[montecarlo] runs`).
+    #[arg(long)]
+    pub runs: Option<u64>,
+    /// Study seed (default: `[montecarlo] seed`, else 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (0 = one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only the K-th of N contiguous slices of the run indices (1-based), e.g. `2/8`.
+    #[arg(long, default_value = "1/1")]
+    pub shard: String,
+    /// Output directory (created if missing).
+    #[arg(long, short)]
+    pub out: PathBuf,
+}
+
+/// Loads a study scenario file, or the built-in `robustness` study.
+pub fn load_study(path: &Path) -> Result<StudyScenario> {
+    if !path.exists() && path.to_str() == Some("robustness") {
+        return Ok(parse_study_scenario(
+            &robustness_scenario_toml()?,
+            "robustness",
+            None,
+        )?);
+    }
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario {}", path.display()))?;
+    Ok(parse_study_scenario(
+        &text,
+        &path.display().to_string(),
+        path.parent(),
+    )?)
+}
+
+/// Runs a study with a progress bar.
+fn run(
+    ctx: &Context,
+    study: &StudyScenario,
+    runs: u64,
+    seed: u64,
+    threads: usize,
+    shard: Shard,
+    out: &Path,
+) -> Result<Summary> {
+    if threads > 4096 {
+        bail!("invalid `--threads` = {threads}: must be in 0..=4096 (0 = one per core)");
+    }
+    let ev = SimEvaluator::new(study.scenario.clone(), &study.montecarlo, seed)?;
+    let (first, end) = shard.range(runs);
+    let pb = progress::bar(end - first, "montecarlo", ctx.quiet);
+    let summary = run_study(
+        out,
+        &study.canonical,
+        &study.montecarlo,
+        &ev,
+        RunOptions {
+            seed,
+            runs,
+            threads,
+            shard,
+        },
+        &|done| pb.set_position(done),
+    )?;
+    pb.finish_and_clear();
+    Ok(summary)
+}
+
+/// Runs the command.
+pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
+    let shard = Shard::parse(&args.shard)?;
+    let study = load_study(&args.scenario)?;
+    let runs = match args.runs.or(study.montecarlo.runs) {
+        Some(n) => n,
+        None => bail!("give --runs N (or `runs` in the scenario's [montecarlo] section)"),
+    };
+    let seed = args.seed.or(study.montecarlo.seed).unwrap_or(1);
+    let t0 = std::time::Instant::now();
+    let summary = run(ctx, &study, runs, seed, args.threads, shard, &args.out)?;
+    let (first, end) = shard.range(runs);
+    eprintln!(
+        "{} runs ({first}..{end} of {runs}) x {} controllers in {:.1} s -> {}",
+        end - first,
+        summary.controllers.len(),
+        t0.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    print!("{}", summary.markdown_tables());
+    Ok(())
+}
+
+/// Runs the built-in robustness study (`runs` runs, `seed`) into `dir` and returns the blocks of
+/// the reproduction report's robustness section; figures are referenced as `rel_dir/…`.
+pub fn robustness_blocks(
+    ctx: &Context,
+    runs: u64,
+    seed: u64,
+    dir: &Path,
+    rel_dir: &str,
+) -> Result<Vec<Block>> {
+    let study = load_study(Path::new("robustness"))?;
+    let summary = run(ctx, &study, runs, seed, 0, Shard::WHOLE, dir)?;
+    let mut b = vec![
+        Block::Heading(2, "Robustness (Monte Carlo)".into()),
+        Block::Para(format!(
+            "The dynamic experiment (paper-dynamic) on the two-chamber model, {runs} runs with seed {seed}: \
+             βe, ps and M scaled by U(0.8, 1.2), U(0.9, 1.1) and U(0.5, 1.5), and a load step at 1 s of \
+             U(0, 0.3)·ps·A1 (nominal ps·A1 = {} N). Every controller runs on the same samples. Percentiles \
+             are type 7; the paired test is Wilcoxon's signed-rank test (normal approximation). Files: {rel_dir}/.",
+            g(vscpid_study::sim::max_force_n(&study.scenario))
+        )),
+    ];
+    for m in &summary.metrics {
+        b.push(Block::Heading(3, m.to_string()));
+        b.push(Block::Table {
+            header: [
+                "controller",
+                "mean",
+                "std",
+                "p5",
+                "p50",
+                "p95",
+                "worst (run)",
+                "failed",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: summary
+                .stats
+                .iter()
+                .filter(|s| &s.metric == m)
+                .map(|s| {
+                    vec![
+                        s.controller.clone(),
+                        g(s.mean),
+                        g(s.std),
+                        g(s.p05),
+                        g(s.p50),
+                        g(s.p95),
+                        format!(
+                            "{} ({})",
+                            g(s.worst),
+                            s.worst_index.map_or("-".into(), |i| i.to_string())
+                        ),
+                        s.failed.to_string(),
+                    ]
+                })
+                .collect(),
+        });
+        b.push(Block::Table {
+            header: [
+                "a vs b",
+                "a wins",
+                "ties",
+                "b wins",
+                "a win rate",
+                "median(a − b)",
+                "Wilcoxon p",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: summary
+                .pairs
+                .iter()
+                .filter(|p| &p.metric == m)
+                .map(|p| {
+                    vec![
+                        format!("{} vs {}", p.a, p.b),
+                        p.wins.a_wins.to_string(),
+                        p.wins.ties.to_string(),
+                        p.wins.b_wins.to_string(),
+                        format!("{:.3}", p.wins.win_rate()),
+                        g(p.median_diff),
+                        format!("{:.3e}", p.wilcoxon.p_value),
+                    ]
+                })
+                .collect(),
+        });
+        let file = format!("ecdf-{}.svg", file_stem(m));
+        let svg = std::fs::read_to_string(dir.join(&file))
+            .with_context(|| format!("cannot read {}", dir.join(&file).display()))?;
+        b.push(Block::Figure {
+            caption: format!("Empirical CDF of {m} over {runs} runs"),
+            file: format!("{rel_dir}/{file}"),
+            svg,
+        });
+    }
+    let (v, reasons) = robustness_verdict(&summary, "VSCPID");
+    b.push(Block::Para(format!(
+        "Verdict on the robustness claim (VSCPID best under parameter and load uncertainty): {}.{}",
+        v.word(),
+        if v == RobustnessVerdict::Supported {
+            ""
+        } else {
+            " Reasons:"
+        }
+    )));
+    b.push(Block::List(reasons));
+    Ok(b)
+}
