@@ -135,8 +135,10 @@ pub struct TuneResult {
     pub start: TunedGains,
     /// The best gains found.
     pub best: TunedGains,
-    /// Metric at the start, mean over the scenarios (`None` when the start is rejected).
+    /// Metric at the start, mean over the scenarios (`None` when it does not simulate).
     pub start_metric: Option<f64>,
+    /// Whether the start satisfies every condition of Theorem 1 (with the required margin).
+    pub start_feasible: bool,
     /// Metric at the best gains, mean over the scenarios.
     pub best_metric: f64,
     /// Metric of each scenario at the best gains.
@@ -205,6 +207,9 @@ struct Problem<'a> {
     min_margin: f64,
     evaluations: AtomicU64,
     rejected: AtomicU64,
+    /// Costs are metrics divided by this (the start's metric), so that the simplex's
+    /// standard-deviation tolerance is relative.
+    scale: f64,
     /// Best feasible point seen: (cost, log-gains). The executor's best may be a penalised point
     /// only if nothing feasible was ever found.
     best: Mutex<Option<(f64, Vec<f64>)>>,
@@ -271,7 +276,7 @@ impl Problem<'_> {
         let Some(v) = self.metric(&g) else {
             return PENALTY * 2e3;
         };
-        let c = v.iter().sum::<f64>() / v.len() as f64;
+        let c = v.iter().sum::<f64>() / v.len() as f64 / self.scale;
         let mut best = self.best.lock().expect("no panics while held");
         if best.as_ref().is_none_or(|(b, _)| c < *b) {
             *best = Some((c, x.to_vec()));
@@ -317,17 +322,18 @@ pub fn tune(
         evaluations: AtomicU64::new(0),
         rejected: AtomicU64::new(0),
         best: Mutex::new(None),
+        scale: 1.0,
     };
     let x0 = start.to_log();
     let start_margins = problem.margins(&start);
-    let start_ok = start_margins.iter().all(|&m| m >= opts.min_relative_margin);
-    let start_metric = if start_ok {
-        problem
-            .metric(&start)
-            .map(|v| v.iter().sum::<f64>() / v.len() as f64)
-    } else {
-        None
-    };
+    let start_feasible = start_margins.iter().all(|&m| m >= opts.min_relative_margin);
+    let start_metric = problem
+        .metric(&start)
+        .map(|v| v.iter().sum::<f64>() / v.len() as f64);
+    let mut problem = problem;
+    if let Some(s0) = start_metric.filter(|s| *s > 0.0) {
+        problem.scale = s0;
+    }
     // Initial simplex: x0 and, per gain, x0 moved by ±U(0.2, 0.7) in log (a factor 1.2–2).
     let mut rng = run_rng(opts.seed, 0, 0);
     let mut simplex = vec![x0.clone()];
@@ -338,7 +344,7 @@ pub fn tune(
         simplex.push(v);
     }
     let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-5)
+        .with_sd_tolerance(1e-4)
         .map_err(|e| StudyError::Tune(e.to_string()))?;
     let res = Executor::new(Cost(&problem), solver)
         .configure(|s| s.max_iters(opts.iterations))
@@ -365,7 +371,7 @@ pub fn tune(
     let best_margins = problem.margins(&best);
     // Never report something worse than a feasible start.
     let (best, best_metric, best_per_scenario, best_margins) = match start_metric {
-        Some(s0) if s0 <= best_metric => {
+        Some(s0) if start_feasible && s0 <= best_metric => {
             let v = problem.metric(&start).unwrap_or_default();
             (start, s0, v, start_margins)
         }
@@ -375,6 +381,7 @@ pub fn tune(
         start,
         best,
         start_metric,
+        start_feasible,
         best_metric,
         best_per_scenario,
         start_margins,

@@ -87,16 +87,21 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
     for ((n, a), b) in names.iter().zip(r.start.values()).zip(r.best.values()) {
         println!("  {n:<16} {a:>14.6} {b:>14.6}");
     }
+    let note = if r.start_feasible {
+        ""
+    } else {
+        " (the start violates Theorem 1)"
+    };
     match r.start_metric {
         Some(s0) => println!(
-            "  {}: {:.6e} -> {:.6e} ({:+.2} %)",
+            "  {}: {:.6e} -> {:.6e} ({:+.2} %){note}",
             metric.name(),
             s0,
             r.best_metric,
             100.0 * (r.best_metric - s0) / s0
         ),
         None => println!(
-            "  {}: start rejected (violates Theorem 1) -> {:.6e}",
+            "  {}: the start does not simulate{note} -> {:.6e}",
             metric.name(),
             r.best_metric
         ),
