@@ -34,12 +34,16 @@ struct Cli {
 enum Command {
     /// Reproduce the paper: 2 experiments × 2 plant models × 3 controllers, with CSVs, metrics,
     /// Figures 3–6 as SVG, a Theorem 1 check and a verdict on each of the paper's six claims.
+    #[command(long_about = commands::reproduce::LONG_ABOUT)]
     Reproduce(commands::reproduce::Args),
     /// Run every controller of a scenario file and write CSVs, metrics, plots and a report.
+    #[command(long_about = commands::run::LONG_ABOUT)]
     Run(commands::run::Args),
     /// Print the Theorem 1 (eq. (10)) check of a scenario's VSCPID gains.
+    #[command(long_about = commands::stability::LONG_ABOUT)]
     Stability(commands::stability::Args),
     /// Print a built-in scenario as complete TOML, or list the built-ins.
+    #[command(long_about = commands::scenario::LONG_ABOUT)]
     Scenario(commands::scenario::Args),
     /// Measure the simulator on this machine (Markdown table; `--cost-model` for the scaling).
     Bench(commands::bench::Args),

@@ -64,6 +64,11 @@ fn every_command_has_help() {
         let help = text(&out.stdout);
         assert!(help.contains("Usage"), "{cmd:?}: {help}");
     }
+    // The long help documents the outputs.
+    let help = text(&vscpid(&["reproduce", "--help"]).stdout);
+    assert!(help.contains("fig3_static_trajectories_{model}.svg") && help.contains("metrics.csv"));
+    let help = text(&vscpid(&["run", "--help"]).stdout);
+    assert!(help.contains("{scenario}_{controller}.csv"));
 }
 
 #[test]

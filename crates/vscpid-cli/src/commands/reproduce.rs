@@ -14,21 +14,21 @@ use crate::atomic;
 use crate::report::{self, Block, Report};
 use crate::verdict::{self, ClaimOutcome, ExperimentRuns, Law};
 
+/// The long help of `vscpid reproduce` (`--help`).
+pub const LONG_ABOUT: &str = "Reproduce the paper: the static (paper-static) and dynamic \
+(paper-dynamic) experiments × the paper and two-chamber plant models × PID, VSPID and VSCPID: \
+12 runs, written into --out as
+  {static|dynamic}_{paper|twochamber}_{pid|vspid|vscpid}.csv   per-sample signals
+  metrics.csv            one row per run (experiment, model, controller, every metric)
+  fig3_static_trajectories_{model}.svg   fig4_static_errors_{model}.svg
+  fig5_dynamic_trajectories_{model}.svg  fig6_dynamic_errors_{model}.svg
+  control_{static|dynamic}_{model}.svg
+  report.md, report.html  metric tables, Theorem 1 check, verdicts on the six claims\n
+The verdicts (holds / partly / does not hold) are computed from the metrics by the rules \
+printed in the report. Every file is written under a temporary name and renamed when complete.";
+
 /// Arguments of `vscpid reproduce`.
 #[derive(Debug, clap::Args)]
-#[command(
-    long_about = "Reproduce the paper: the static (paper-static) and dynamic \
-(paper-dynamic) experiments × the paper and two-chamber plant models × PID, VSPID and VSCPID: \
-12 runs, written into --out as\n\
-  {static|dynamic}_{paper|twochamber}_{pid|vspid|vscpid}.csv   per-sample signals\n\
-  metrics.csv            one row per run (experiment, model, controller, every metric)\n\
-  fig3_static_trajectories_{model}.svg   fig4_static_errors_{model}.svg\n\
-  fig5_dynamic_trajectories_{model}.svg  fig6_dynamic_errors_{model}.svg\n\
-  control_{static|dynamic}_{model}.svg\n\
-  report.md, report.html  metric tables, Theorem 1 check, verdicts on the six claims\n\n\
-The verdicts (holds / partly / does not hold) are computed from the metrics by the rules \
-printed in the report. Every file is written under a temporary name and renamed when complete."
-)]
 pub struct Args {
     /// Output directory (created if missing).
     #[arg(long, short, default_value = "out/reproduce")]

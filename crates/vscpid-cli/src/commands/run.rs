@@ -10,17 +10,18 @@ use super::Context;
 use crate::atomic;
 use crate::report::{Block, Report};
 
+/// The long help of `vscpid run` (`--help`).
+pub const LONG_ABOUT: &str =
+    "Run every controller of a scenario file (each separately, in parallel) \
+and write into --out:
+  {scenario}_{controller}.csv   one row per controller sample (the simulator's CSV columns)
+  metrics.csv                   one row per controller: every metric, SI units
+  {scenario}_trajectories.svg, {scenario}_errors.svg, {scenario}_control.svg
+  report.md, report.html        metric table, figures and the Theorem 1 check (for VSCPID)\n
+Every file is written under a temporary name and renamed when complete.";
+
 /// Arguments of `vscpid run`.
 #[derive(Debug, clap::Args)]
-#[command(
-    long_about = "Run every controller of a scenario file (each separately, in parallel) \
-and write into --out:\n\
-  {scenario}_{controller}.csv   one row per controller sample (the simulator's CSV columns)\n\
-  metrics.csv                   one row per controller: every metric, SI units\n\
-  {scenario}_trajectories.svg, {scenario}_errors.svg, {scenario}_control.svg\n\
-  report.md, report.html        metric table, figures and the Theorem 1 check (for VSCPID)\n\n\
-Every file is written under a temporary name and renamed when complete."
-)]
 pub struct Args {
     /// Scenario TOML file (or the name of a built-in: paper-static, paper-dynamic).
     pub scenario: PathBuf,

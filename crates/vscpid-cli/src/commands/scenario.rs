@@ -4,13 +4,14 @@ use anyhow::{bail, Result};
 
 use super::Context;
 
+/// The long help of `vscpid scenario` (`--help`).
+pub const LONG_ABOUT: &str =
+    "Print a built-in scenario as complete TOML (every key, with its value), ready \
+to edit and pass to `vscpid run` or `vscpid stability`; or list the built-ins with --list.\n
+Example: vscpid scenario paper-dynamic > my.toml";
+
 /// Arguments of `vscpid scenario`.
 #[derive(Debug, clap::Args)]
-#[command(
-    long_about = "Print a built-in scenario as complete TOML (every key, with its value), ready \
-to edit and pass to `vscpid run` or `vscpid stability`; or list the built-ins with --list.\n\n\
-Example: vscpid scenario paper-dynamic > my.toml"
-)]
 pub struct Args {
     /// The built-in to print (paper-static or paper-dynamic).
     #[arg(required_unless_present = "list", conflicts_with = "list")]
