@@ -25,14 +25,24 @@ use crate::observer::{Observer, SampleRecord};
 use crate::reference::Reference;
 use crate::sensing::Sensing;
 
+/// The largest number of controller samples a run may have (`duration_s * sample_rate_hz`).
+///
+/// Bounds the run time and whatever an observer keeps per sample (a [`crate::Recorder`] holds a
+/// few hundred bytes a sample): without it a huge but finite duration would loop for ever or
+/// exhaust memory. Scenarios use the same limit.
+pub const MAX_SAMPLES: f64 = 1e8;
+
+/// The largest number of RK4 substeps per sample period.
+pub const MAX_SUBSTEPS: usize = 1000;
+
 /// Timing and units of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunConfig {
     /// Controller sample rate (Hz), `Ts = 1/rate_hz`.
     pub sample_rate_hz: f64,
-    /// RK4 steps per sample period, `>= 1`.
+    /// RK4 steps per sample period, in `[1, MAX_SUBSTEPS]`.
     pub substeps: usize,
-    /// Run length (s).
+    /// Run length (s), finite, `> 0`, with `duration_s * sample_rate_hz <= MAX_SAMPLES`.
     pub duration_s: f64,
     /// Spool metres per controller output unit (1e-3 for `mm`, 1 for `m`).
     pub spool_m_per_unit: f64,
@@ -62,11 +72,23 @@ impl RunConfig {
         if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
             return bad("sample_rate_hz", self.sample_rate_hz, "finite and > 0");
         }
-        if self.substeps == 0 {
-            return bad("substeps", 0.0, ">= 1");
+        if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
+            return bad(
+                "substeps",
+                self.substeps as f64,
+                "in [1, 1000] (MAX_SUBSTEPS)",
+            );
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return bad("duration_s", self.duration_s, "finite and > 0");
+        }
+        // Both factors are finite and positive here; an overflow gives +inf, also rejected.
+        if self.duration_s * self.sample_rate_hz > MAX_SAMPLES {
+            return bad(
+                "duration_s",
+                self.duration_s,
+                "such that duration_s * sample_rate_hz <= 1e8 samples (MAX_SAMPLES)",
+            );
         }
         if !(self.spool_m_per_unit.is_finite() && self.spool_m_per_unit > 0.0) {
             return bad("spool_m_per_unit", self.spool_m_per_unit, "finite and > 0");
@@ -530,5 +552,81 @@ mod tests {
                 ..
             })
         ));
+        // Finite but absurd: 1e300 s would loop for ever (and grow any recording observer
+        // without bound); a huge substep count would overflow the step counter.
+        let base = RunConfig {
+            sample_rate_hz: 1e4,
+            substeps: 4,
+            duration_s: 1.0,
+            spool_m_per_unit: 1.0,
+        };
+        for (cfg, field) in [
+            (
+                RunConfig {
+                    duration_s: 1e300,
+                    ..base
+                },
+                "duration_s",
+            ),
+            (
+                RunConfig {
+                    duration_s: 1e4 + 1.0,
+                    ..base
+                },
+                "duration_s",
+            ),
+            (
+                RunConfig {
+                    sample_rate_hz: f64::MAX,
+                    ..base
+                },
+                "duration_s",
+            ),
+            (
+                RunConfig {
+                    substeps: usize::MAX,
+                    ..base
+                },
+                "substeps",
+            ),
+            (
+                RunConfig {
+                    substeps: 0,
+                    ..base
+                },
+                "substeps",
+            ),
+            (
+                RunConfig {
+                    spool_m_per_unit: f64::NAN,
+                    ..base
+                },
+                "spool_m_per_unit",
+            ),
+        ] {
+            let r = run(
+                &[PlantPhase {
+                    start_s: 0.0,
+                    plant: Blowup,
+                }],
+                [0.0],
+                &Reference::Constant { position_m: 0.0 },
+                &Disturbance::none(),
+                &mut Sensing::Ideal,
+                &mut Proportional(0.0),
+                &cfg,
+                &mut [],
+            );
+            match r {
+                Err(SimError::InvalidConfig { field: f, .. }) => assert_eq!(f, field, "{cfg:?}"),
+                other => panic!("{cfg:?}: {other:?}"),
+            }
+        }
+        // The limit itself is allowed (checked without running it).
+        let at_limit = RunConfig {
+            duration_s: MAX_SAMPLES / 1e4,
+            ..base
+        };
+        assert!(at_limit.check().is_ok());
     }
 }

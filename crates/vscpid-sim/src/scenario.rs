@@ -21,7 +21,7 @@ use vscpid_plant::{
 use crate::disturbance::{Disturbance, DisturbanceSpec};
 use crate::error::{ScenarioError, SimError};
 use crate::metrics::{Metrics, MetricsConfig};
-use crate::observer::{Fanout, MetricsObserver, Observer, Recorder};
+use crate::observer::{Fanout, MetricsObserver, Observer};
 use crate::reference::{Reference, ReferenceSpec, TableReference};
 use crate::runner::{run, PlantPhase, RunConfig, RunStats};
 use crate::sensing::{Sensing, SensingSpec};
@@ -615,14 +615,14 @@ impl Scenario {
         if !(r.is_finite() && (1.0..=1e6).contains(&r)) {
             return Err(invalid("sample.rate_hz", r, "in [1, 1e6]"));
         }
-        if !(1..=1000).contains(&self.sample.substeps) {
+        if !(1..=crate::runner::MAX_SUBSTEPS).contains(&self.sample.substeps) {
             return Err(invalid(
                 "sample.substeps",
                 self.sample.substeps,
                 "in [1, 1000]",
             ));
         }
-        if d * r > 1e8 {
+        if d * r > crate::runner::MAX_SAMPLES {
             return Err(invalid(
                 "sample.rate_hz",
                 r,
@@ -1182,6 +1182,15 @@ pub fn run_all(scenario: &Scenario) -> Result<Vec<RunSummary>, SimError> {
         .collect()
 }
 
+/// Keeps the true position of every sample.
+struct PositionRecorder(Vec<f64>);
+
+impl Observer for PositionRecorder {
+    fn on_sample(&mut self, sample: &crate::observer::SampleRecord) {
+        self.0.push(sample.plant.position_m);
+    }
+}
+
 /// Sample-rate convergence study: reruns every controller of `scenario` at the scenario's rate
 /// `r` and at `2r`, `4r`, … (`doublings` times, substeps unchanged) and reports, for each rate
 /// `r_i`, the largest `|y_{r_i}(t) - y_{2 r_i}(t)|` over the common sample instants of rate `r_i`
@@ -1195,16 +1204,19 @@ pub fn convergence_study(
     scenario: &Scenario,
     doublings: usize,
 ) -> Result<Vec<(f64, f64)>, SimError> {
-    let mut out = Vec::with_capacity(doublings);
+    // Not `with_capacity(doublings)`: `doublings` is caller data, and every rate past the
+    // scenario limit (`sample.rate_hz <= 1e6`) is an error anyway.
+    let mut out = Vec::new();
     let positions = |rate: f64, index: usize| -> Result<Vec<f64>, SimError> {
         let mut s = scenario.clone();
         s.sample.rate_hz = rate;
-        let mut rec = Recorder::default();
+        // Only the positions (8 bytes a sample), not whole `SampleRecord`s.
+        let mut rec = PositionRecorder(Vec::new());
         run_scenario(&s, index, &mut [&mut rec])?;
-        Ok(rec.records.iter().map(|r| r.plant.position_m).collect())
+        Ok(rec.0)
     };
     for i in 0..doublings {
-        let rate = scenario.sample.rate_hz * (1u64 << i) as f64;
+        let rate = scenario.sample.rate_hz * 2f64.powi(i32::try_from(i).unwrap_or(i32::MAX));
         let mut worst: f64 = 0.0;
         for c in 0..scenario.controllers.len() {
             let coarse = positions(rate, c)?;
