@@ -200,6 +200,23 @@ pub enum TableError {
     /// A malformed CSV file.
     #[error("reading the reference CSV: {0}")]
     Csv(String),
+    /// The time and position columns have different lengths.
+    #[error("time_s has {time_rows} rows but position_m has {position_rows} (allowed: equal)")]
+    LengthMismatch {
+        /// Rows of `time_s`.
+        time_rows: usize,
+        /// Rows of `position_m`.
+        position_rows: usize,
+    },
+    /// The rows are finite but so close in time (or so large) that the spline overflows.
+    #[error(
+        "row {row}: the spline through the table is not finite (rows too close in time or \
+         positions too large; allowed: finite slope and jerk on every interval)"
+    )]
+    IllConditioned {
+        /// 1-based data row at which the spline first became non-finite.
+        row: usize,
+    },
 }
 
 /// A tabulated reference `(time_s, position_m)` interpolated by a **natural cubic spline**
@@ -217,7 +234,13 @@ pub struct TableReference {
 impl TableReference {
     /// Builds the spline; times must be finite and strictly increasing.
     pub fn try_new(time_s: Vec<f64>, position_m: Vec<f64>) -> Result<Self, TableError> {
-        let n = time_s.len().min(position_m.len());
+        if time_s.len() != position_m.len() {
+            return Err(TableError::LengthMismatch {
+                time_rows: time_s.len(),
+                position_rows: position_m.len(),
+            });
+        }
+        let n = time_s.len();
         if n < 2 {
             return Err(TableError::TooShort(n));
         }
@@ -268,6 +291,16 @@ impl TableReference {
             m[k] = rhs[k - 1] / diag[k - 1];
             for j in (0..k - 1).rev() {
                 m[j + 1] = (rhs[j] - upper[j] * m[j + 2]) / diag[j];
+            }
+        }
+        // Finite knots can still give an overflowing spline (e.g. rows 1e-300 s apart): the
+        // reference would then be NaN at run time; reject the table here instead.
+        for i in 0..n - 1 {
+            let h = t[i + 1] - t[i];
+            let slope = (y[i + 1] - y[i]) / h;
+            let jerk = (m[i + 1] - m[i]) / h;
+            if !(h > 0.0 && slope.is_finite() && jerk.is_finite()) {
+                return Err(TableError::IllConditioned { row: i + 1 });
             }
         }
         Ok(Self {
@@ -510,6 +543,21 @@ mod tests {
             TableReference::from_csv_reader(csv.as_bytes()),
             Err(TableError::Csv(_))
         ));
+        assert_eq!(
+            TableReference::try_new(vec![0.0, 1.0, 2.0], vec![0.0, 1.0]),
+            Err(TableError::LengthMismatch {
+                time_rows: 3,
+                position_rows: 2
+            })
+        );
+        // Finite, increasing, but 1e-300 s apart: the slope (1e300) is finite, the jerk is not.
+        assert_eq!(
+            TableReference::try_new(vec![0.0, 1e-300, 1.0], vec![0.0, 1.0, 0.0]),
+            Err(TableError::IllConditioned { row: 1 })
+        );
+        let e = TableReference::try_new(vec![0.0, 5e-324], vec![0.0, 1.0]).unwrap_err();
+        assert_eq!(e, TableError::IllConditioned { row: 1 });
+        assert!(e.to_string().contains("row 1"));
         let csv = "t,y\n0,0\n1,1\n";
         assert!(TableReference::from_csv_reader(csv.as_bytes()).is_err());
         let csv = "time_s,position_m\n0,0\n1,0.01\n2,0\n";
