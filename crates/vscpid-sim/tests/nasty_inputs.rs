@@ -1,0 +1,166 @@
+//! Hostile scenario inputs: every one is rejected, without a panic, by an error that names the
+//! offending key (and, for range errors, the value and the allowed range).
+
+use vscpid_sim::*;
+
+fn rejected(text: &str) -> String {
+    match Scenario::from_toml_str(text) {
+        Ok(s) => panic!("accepted:\n{text}\n{s:?}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn hostile_values_are_rejected_with_the_key_named() {
+    let cases: &[(&str, &[&str])] = &[
+        ("duration_s = nan", &["duration_s", "NaN", "(0, 3600]"]),
+        ("duration_s = inf", &["duration_s", "inf", "(0, 3600]"]),
+        ("duration_s = -1.0", &["duration_s", "-1", "(0, 3600]"]),
+        ("duration_s = 0.0", &["duration_s", "(0, 3600]"]),
+        // 1e400 is not an f64: a TOML error pointing at the line.
+        ("duration_s = 1e400", &["line 1"]),
+        ("[sample]\nrate_hz = 0.0", &["sample.rate_hz", "[1, 1e6]"]),
+        ("[sample]\nrate_hz = -inf", &["sample.rate_hz", "[1, 1e6]"]),
+        ("[sample]\nsubsteps = 0", &["sample.substeps", "[1, 1000]"]),
+        ("[sample]\nsubsteps = -1", &["substeps", "usize"]),
+        (
+            "[sample]\nsubsteps = 99999999999999999999",
+            &["substeps", "too large"],
+        ),
+        // 3.6e9 samples: a recording observer would need ~1 TB; rejected before running.
+        (
+            "duration_s = 3600.0\n[sample]\nrate_hz = 1e6",
+            &["sample.rate_hz", "duration_s * rate_hz <= 1e8"],
+        ),
+        ("controllers = []", &["controllers", "at least one"]),
+        ("[[controllers]]\nkind = \"fuzzy\"", &["fuzzy", "pid"]),
+        ("[[controllers]]\nkp = 1.0", &["missing field `kind`"]),
+        (
+            "[[controllers]]\nkind = \"pid\"\nkq = 1.0",
+            &["unknown field `kq`"],
+        ),
+        (
+            "[[controllers]]\nkind = \"vscpid\"\nlambda1 = 0.0",
+            &["controllers[0].lambda1", "> 0"],
+        ),
+        (
+            "[[controllers]]\nkind = \"vscpid\"\nswitching = \"tanh\"\nswitching_width = 0.0",
+            &["controllers[0].switching_width", "> 0"],
+        ),
+        (
+            "[[controllers]]\nkind = \"pid\"\nderivative = \"filtered\"\n\
+             derivative_time_constant_s = -1.0",
+            &["controllers[0].derivative_time_constant_s", "> 0"],
+        ),
+        (
+            "[plant.paper]\nmass_kg = 0.0",
+            &["plant.paper.mass_kg", "> 0"],
+        ),
+        (
+            "[plant.paper]\nrod_side_area_m2 = 3e-3",
+            &["plant.paper.rod_side_area_m2", "cap_area_m2"],
+        ),
+        (
+            "[plant.twochamber]\nstroke_m = 1.0",
+            &["plant.twochamber.stroke_m", "stroke_m <"],
+        ),
+        (
+            "[plant.twochamber]\ntank_pressure_pa = 7e6",
+            &["plant.twochamber.tank_pressure_pa", "pT < ps"],
+        ),
+        (
+            "[plant.twochamber.valve_dynamics]\nkind = \"second_order\"\n\
+             natural_frequency_rad_s = 600.0\ndamping_ratio = 0.0",
+            &["valve_dynamics.damping_ratio", "> 0"],
+        ),
+        (
+            "[controller]\nmin_u = 5.0\nmax_u = 1.0",
+            &["controller.max_u", "min < max"],
+        ),
+        ("[controller]\nmin_u = nan", &["controller.min_u", "finite"]),
+        ("[uncertainty]\nmass = -1.0", &["uncertainty.mass", "> 0"]),
+        (
+            "[uncertainty]\nsupply_pressure = 0.0",
+            &["uncertainty.supply_pressure", "> 0"],
+        ),
+        (
+            "[[disturbance]]\nkind = \"load_step\"\ntime_s = 1.0\nforce_n = inf",
+            &["disturbance[0].force_n", "finite"],
+        ),
+        (
+            "[reference]\nkind = \"sinusoid\"\noffset_m = 0.0\namplitude_m = 0.01\n\
+             frequency_hz = 1e9\nphase_rad = 0.0",
+            &["reference.frequency_hz", "sample.rate_hz / 2"],
+        ),
+        (
+            "[reference]\nkind = \"csv\"\npath = \"/nonexistent/ref.csv\"",
+            &["/nonexistent/ref.csv"],
+        ),
+        ("name = 3", &["name", "string"]),
+    ];
+    for (text, needles) in cases {
+        let e = rejected(text);
+        for n in *needles {
+            assert!(e.contains(n), "{text:?}: `{n}` not in the error: {e}");
+        }
+    }
+}
+
+fn csv_scenario(name: &str, body: &str) -> (std::path::PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("vscpid-nasty-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("ref.csv");
+    std::fs::write(&path, body).unwrap();
+    let toml = format!("[reference]\nkind = \"csv\"\npath = \"{}\"", path.display());
+    (dir, toml)
+}
+
+#[test]
+fn bad_reference_tables_are_rejected_with_the_row_named() {
+    for (name, body, needles) in [
+        (
+            "one-row",
+            "time_s,position_m\n0,0\n",
+            &["at least 2 rows, got 1"][..],
+        ),
+        ("empty", "time_s,position_m\n", &["got 0"][..]),
+        (
+            "non-monotone",
+            "time_s,position_m\n0,0\n1,0.01\n0.5,0\n",
+            &["row 3", "does not increase"][..],
+        ),
+        (
+            "nan",
+            "time_s,position_m\n0,0\n1,nan\n",
+            &["row 2", "position_m", "not finite"][..],
+        ),
+        (
+            "text",
+            "time_s,position_m\n0,0\n1,abc\n",
+            &["row 2", "abc"][..],
+        ),
+        ("header", "t,y\n0,0\n1,1\n", &["time_s,position_m"][..]),
+        (
+            "too-close",
+            "time_s,position_m\n0,0\n1e-300,1\n1,0\n",
+            &["row 1", "not finite"][..],
+        ),
+    ] {
+        let (dir, toml) = csv_scenario(name, body);
+        let e = rejected(&toml);
+        for n in needles {
+            assert!(e.contains(n), "{name}: `{n}` not in the error: {e}");
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn convergence_study_with_absurd_doublings_errors_instead_of_allocating() {
+    // 10 kHz · 2^i passes the 1e6 Hz limit at i = 7: the study stops with an error naming the
+    // rate instead of reserving `usize::MAX` result slots or shifting past 64 bits.
+    let mut s = builtin("paper-static").unwrap();
+    s.duration_s = 1e-3;
+    let e = convergence_study(&s, usize::MAX).unwrap_err();
+    assert!(e.to_string().contains("sample.rate_hz"), "{e}");
+}
