@@ -16,6 +16,9 @@ impl PlantCoefficientModel for PaperModel {
         }
     }
 
+    /// Points with `pL >= 0.99 ps_eff` are refused (the plant's domain guard, not eq. (2),
+    /// would supply their `Kq`, `Kc`).
+    ///
     /// Extension uses `xv = |spool_m|`; retraction `xv = −|spool_m|` (at a closed valve the
     /// plant counts `xv = 0` as extension, so the retraction branch is then evaluated at the
     /// smallest negative spool and `Kc` set to its limit 0).
@@ -30,6 +33,25 @@ impl PlantCoefficientModel for PaperModel {
             Direction::Extension => opening,
             Direction::Retraction => -opening.max(f64::MIN_POSITIVE),
         };
+        // The plant clamps the valve margin `ps_eff - pL` at a small floor so that a simulation
+        // never returns NaN; Kq and Kc there are those of the guard, not of eq. (2), so a
+        // stability verdict on them would be meaningless: refuse such a point.
+        let plant_direction = match direction {
+            Direction::Extension => vscpid_plant::Direction::Extension,
+            Direction::Retraction => vscpid_plant::Direction::Retraction,
+        };
+        let ps_eff = self.params().effective_supply_pa(plant_direction);
+        let limit = ps_eff * (1.0 - vscpid_plant::PRESSURE_MARGIN_FLOOR_FRACTION);
+        if load_pressure_pa.is_nan() || load_pressure_pa >= limit {
+            return Err(StabilityError::Coefficients {
+                load_pressure_pa,
+                spool_m: xv,
+                reason: format!(
+                    "eq. (2) needs ps_eff - pL > 0; the envelope must keep pL below {limit} Pa \
+                     (99 % of the effective supply pressure {ps_eff} Pa of this direction)"
+                ),
+            });
+        }
         let c = self.coefficients(load_pressure_pa, xv);
         let matches = matches!(
             (direction, c.direction),

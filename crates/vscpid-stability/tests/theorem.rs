@@ -333,3 +333,27 @@ fn exact_quadratic_part_is_indefinite() {
     assert!(rel_close(det, expect, 1e-9));
     assert!(det < 0.0);
 }
+
+#[test]
+fn envelope_reaching_the_supply_pressure_is_refused_not_clamped() {
+    // At pL >= 0.99 ps the plant's Kq, Kc come from its NaN guard (margin floored at 1 % ps),
+    // not from eq. (2): the tool must refuse the point instead of judging the guard.
+    use vscpid_plant::{PaperModel, PaperParams, PaperParamsSpec};
+    let model = PaperModel::new(PaperParams::try_new(PaperParamsSpec::paper_eq23()).unwrap());
+    let mut inputs = sine_inputs(Gains::paper(), 0.0);
+    inputs.envelope.load_pressure_max_pa = PS;
+    match evaluate(&model, &inputs) {
+        Err(StabilityError::Coefficients {
+            load_pressure_pa,
+            reason,
+            ..
+        }) => {
+            assert_eq!(load_pressure_pa, PS);
+            assert!(reason.contains("ps_eff - pL"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Just inside the limit it evaluates.
+    inputs.envelope.load_pressure_max_pa = 0.98 * PS;
+    assert!(evaluate(&model, &inputs).is_ok());
+}
