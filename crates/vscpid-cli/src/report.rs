@@ -139,7 +139,14 @@ impl Report {
                     for r in rows {
                         out.push_str("<tr>");
                         for c in r {
-                            let _ = write!(out, "<td class=\"{}\">{}</td>", class_of(c), escape(c));
+                            match class_of(c) {
+                                "" => {
+                                    let _ = write!(out, "<td>{}</td>", escape(c));
+                                }
+                                class => {
+                                    let _ = write!(out, "<td class=\"{class}\">{}</td>", escape(c));
+                                }
+                            }
                         }
                         out.push_str("</tr>\n");
                     }
