@@ -1,0 +1,75 @@
+//! The real simulator through the study machinery: `--threads 1` and `--threads 2` give the
+//! same bytes, and merged shards equal the unsharded run, on the built-in robustness study
+//! (shortened to keep the test quick).
+
+use std::fs;
+use std::path::Path;
+
+use vscpid_study::sim::{parse_study_scenario, robustness_scenario_toml, SimEvaluator};
+use vscpid_study::{merge, run_study, RunOptions, Shard};
+
+fn study() -> vscpid_study::sim::StudyScenario {
+    let text = robustness_scenario_toml()
+        .unwrap()
+        .replace("duration_s = 2.0", "duration_s = 1.1");
+    let st = parse_study_scenario(&text, "robustness-short", None).unwrap();
+    assert_eq!(st.scenario.duration_s, 1.1);
+    st
+}
+
+fn run(dir: &Path, threads: usize, shard: Shard) {
+    let st = study();
+    let ev = SimEvaluator::new(st.scenario.clone(), &st.montecarlo, 9).unwrap();
+    run_study(
+        dir,
+        &st.canonical,
+        &st.montecarlo,
+        &ev,
+        RunOptions {
+            seed: 9,
+            runs: 10,
+            threads,
+            shard,
+        },
+        &|_| {},
+    )
+    .unwrap();
+}
+
+fn same(a: &Path, b: &Path) {
+    let mut names: Vec<_> = fs::read_dir(a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    let mut names_b: Vec<_> = fs::read_dir(b)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names_b.sort();
+    assert_eq!(names, names_b);
+    for n in names {
+        assert!(
+            fs::read(a.join(&n)).unwrap() == fs::read(b.join(&n)).unwrap(),
+            "{n:?} differs"
+        );
+    }
+}
+
+#[test]
+fn simulated_study_is_thread_and_shard_invariant() {
+    let t = tempfile::tempdir().unwrap();
+    let p = t.path();
+    run(&p.join("t1"), 1, Shard::WHOLE);
+    run(&p.join("t2"), 2, Shard::WHOLE);
+    same(&p.join("t1"), &p.join("t2"));
+    let runs = fs::read_to_string(p.join("t1/runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 11);
+    assert!(!runs.contains("NaN"), "a run failed:\n{runs}");
+    for k in 1..=3 {
+        run(&p.join(format!("s{k}")), 2, Shard::try_new(k, 3).unwrap());
+    }
+    let shards: Vec<_> = (1..=3).map(|k| p.join(format!("s{k}"))).collect();
+    merge(&shards, &p.join("merged")).unwrap();
+    same(&p.join("t1"), &p.join("merged"));
+}
