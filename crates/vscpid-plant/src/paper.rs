@@ -211,12 +211,71 @@ pub struct DirectionCoefficients {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PaperModel {
     params: PaperParams,
+    /// State-independent constants of each branch, computed once (see [`BranchConstants`]).
+    branches: [BranchConstants; 2],
+    /// `K/M` (1/s²).
+    k_over_m: f64,
+    /// `B/M` (1/s).
+    b_over_m: f64,
+}
+
+/// The state-independent factors of [`PaperModel::coefficients`] for one direction, computed
+/// once by [`PaperModel::new`] with the same expressions, so that [`Plant::derivatives`] gives
+/// bit-for-bit the same result while doing 3 divisions and 1 square root per call instead of
+/// about 9 and 2 (the derivative evaluation was 60 % of a simulation's time; see
+/// `docs/performance.md`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct BranchConstants {
+    /// Effective supply pressure of the direction (Pa).
+    ps_eff: f64,
+    /// `PRESSURE_MARGIN_FLOOR_FRACTION * ps_eff` (Pa).
+    floor: f64,
+    /// `Cd w sqrt(2 gain/(ρ(1+n³)))`: `Kq = cdw_root * sqrt(Δ)`.
+    cdw_root: f64,
+    /// `½ Cd w`.
+    half_cdw: f64,
+    /// `sqrt(2 gain/(ρ(1+n³)))`.
+    root: f64,
+    /// `γ = βe/(M Vt)`.
+    gamma: f64,
+    /// Driving area `A` (m²).
+    area_m2: f64,
 }
 
 impl PaperModel {
     /// A model with validated parameters.
     pub fn new(params: PaperParams) -> Self {
-        Self { params }
+        let s = params.spec;
+        let n = params.area_ratio();
+        let n3 = n * n * n;
+        let branch = |direction: Direction| {
+            let ps_eff = params.effective_supply_pa(direction);
+            let (gain, volume, area) = match direction {
+                Direction::Extension => (1.0, s.cap_volume_m3 / (1.0 + n3), s.cap_area_m2),
+                Direction::Retraction => (
+                    n3,
+                    n3 * s.rod_side_volume_m3 / (1.0 + n3),
+                    s.rod_side_area_m2,
+                ),
+            };
+            let cdw = s.discharge_coefficient * s.area_gradient_m;
+            let root = (2.0 * gain / (s.oil_density_kg_per_m3 * (1.0 + n3))).sqrt();
+            BranchConstants {
+                ps_eff,
+                floor: PRESSURE_MARGIN_FLOOR_FRACTION * ps_eff,
+                cdw_root: cdw * root,
+                half_cdw: 0.5 * cdw,
+                root,
+                gamma: s.bulk_modulus_pa / (s.mass_kg * volume),
+                area_m2: area,
+            }
+        };
+        Self {
+            params,
+            branches: [branch(Direction::Extension), branch(Direction::Retraction)],
+            k_over_m: s.stiffness_n_per_m / s.mass_kg,
+            b_over_m: s.viscous_damping_n_s_per_m / s.mass_kg,
+        }
     }
 
     /// Its parameters.
@@ -338,17 +397,27 @@ impl Plant<3> for PaperModel {
         let (m, b, k) = (s.mass_kg, s.viscous_damping_n_s_per_m, s.stiffness_n_per_m);
         let u = input.spool_command_m;
         let fl = input.load_force_n;
-        let direction = Direction::from_spool(u);
-        let c = self.coefficients(self.load_pressure(x, fl, direction), u);
-        let g = c.gamma;
-        let a = c.area_m2;
+        // The arithmetic of `coefficients(load_pressure(..), u)`, with the state-independent
+        // factors taken from `self.branches` (bit-for-bit equal; a test checks it).
+        let f = m * x[2] + b * x[1] + k * x[0] + fl;
+        let (br, pl) = match Direction::from_spool(u) {
+            Direction::Extension => (&self.branches[0], f / s.cap_area_m2),
+            Direction::Retraction => (&self.branches[1], -f / s.rod_side_area_m2),
+        };
+        let margin = (br.ps_eff - pl).max(br.floor);
+        let margin = if margin.is_nan() { br.floor } else { margin };
+        let sq = margin.sqrt();
+        let kq = br.cdw_root * sq;
+        let kc = br.half_cdw * u.abs() * br.root / sq;
+        let g = br.gamma;
+        let a = br.area_m2;
         dx[0] = x[1];
         dx[1] = x[2];
-        dx[2] = -g * c.kc * k * x[0]
-            - (g * c.kc * b + g * a * a + k / m) * x[1]
-            - (g * c.kc * m + b / m) * x[2]
-            + g * a * c.kq * u
-            - g * c.kc * fl
+        dx[2] = -g * kc * k * x[0]
+            - (g * kc * b + g * a * a + self.k_over_m) * x[1]
+            - (g * kc * m + self.b_over_m) * x[2]
+            + g * a * kq * u
+            - g * kc * fl
             - input.load_force_rate_n_per_s / m;
     }
 
