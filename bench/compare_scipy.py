@@ -266,6 +266,11 @@ def main():
     ap.add_argument("--repeats", type=int, default=5, help="vscpid timing repeats (best of)")
     ap.add_argument("--vscpid-bin", help="path of a built vscpid binary (default: cargo build)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
+    ap.add_argument(
+        "--accuracy-sweep",
+        action="store_true",
+        help="also rerun SciPy at rtol 1e-3..1e-8 and time it at the accuracy vscpid reaches",
+    )
     args = ap.parse_args()
 
     # atol per state: y (m), y' (m/s), y'' (m/s^2) have typical sizes 0.05, 0.3, 2.
@@ -327,6 +332,30 @@ def main():
         if inproc_s is not None:
             print(f"- vscpid in-process simulation: {inproc_s * 1e3:.3f} ms, "
                   f"ratio {scipy_s / inproc_s:.0f}x")
+        if args.accuracy_sweep:
+            # "Equal accuracy": the tight run above is the reference; each looser SciPy run's
+            # own error against it is compared with vscpid's (= max |dy| above).
+            print()
+            print("| SciPy rtol | max abs error vs tight SciPy (m) | SciPy wall (s) | ratio to vscpid in-process |")
+            print("|---:|---:|---:|---:|")
+            equal = None
+            for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+                t0 = time.perf_counter()
+                y_l, _ = simulate_scipy(args.duration, args.rate, rtol, atol * (rtol / args.rtol))
+                wall = time.perf_counter() - t0
+                err = float(np.max(np.abs(y_l - y_py)))
+                ratio = wall / inproc_s if inproc_s else float("nan")
+                print(f"| {rtol:g} | {err:.2e} | {wall:.3f} | {ratio:.0f}x |")
+                if equal is None and err <= dy[worst]:
+                    equal = (rtol, wall, ratio)
+            print(f"| vscpid RK4 x{args.substeps} | {dy[worst]:.2e} | "
+                  f"{(inproc_s or float('nan')):.4f} | 1x |")
+            if equal:
+                print(f"\n- equal accuracy: SciPy needs rtol {equal[0]:g} to be as accurate as "
+                      f"vscpid: {equal[1]:.3f} s, {equal[2]:.0f}x the vscpid in-process time")
+            else:
+                print("\n- equal accuracy: no swept SciPy rtol is as accurate as vscpid; the "
+                      "tight run above is the fair comparison")
         ok = bool(dy[worst] <= args.tolerance_m)
         print(f"- agreement: {'PASS' if ok else 'FAIL'}")
         return 0 if ok else 1

@@ -3,13 +3,10 @@
 //! The state cycles through a few operating points (both spool signs, so both branches of the
 //! paper model), held fixed per iteration; the RK4 step is 10 µs (the default substep).
 
-// `criterion_group!` generates an undocumented public function.
-#![allow(missing_docs)]
-
 use std::hint::black_box;
-use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::Measurement;
+use criterion::Criterion;
 use vscpid_bench::{paper_model, two_chamber_model, Held};
 use vscpid_ode::rk4_step;
 use vscpid_plant::{Plant, PlantInput};
@@ -28,7 +25,11 @@ fn inputs() -> [PlantInput; 4] {
     ]
 }
 
-fn bench_model<P: Plant<N>, const N: usize>(c: &mut Criterion, plant: &P, states: &[[f64; N]; 4]) {
+fn bench_model<P: Plant<N>, M: Measurement, const N: usize>(
+    c: &mut Criterion<M>,
+    plant: &P,
+    states: &[[f64; N]; 4],
+) {
     let ins = inputs();
     let mut g = c.benchmark_group(format!("plant_{}", plant.name()));
     let mut i = 0usize;
@@ -60,7 +61,7 @@ fn bench_model<P: Plant<N>, const N: usize>(c: &mut Criterion, plant: &P, states
     g.finish();
 }
 
-fn bench_plants(c: &mut Criterion) {
+fn bench_plants<M: Measurement>(c: &mut Criterion<M>) {
     let paper = paper_model();
     let s = [
         [0.0, 0.0, 0.0],
@@ -80,12 +81,4 @@ fn bench_plants(c: &mut Criterion) {
     bench_model(c, &two, &s6);
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default()
-        .sample_size(20)
-        .warm_up_time(Duration::from_millis(300))
-        .measurement_time(Duration::from_millis(700));
-    targets = bench_plants
-}
-criterion_main!(benches);
+vscpid_bench::bench_main!(|c| c, bench_plants);

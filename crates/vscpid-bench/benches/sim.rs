@@ -5,19 +5,16 @@
 //! Sample counts are small (10) and measurement times short so the whole suite stays within a
 //! few minutes on a 2-core machine.
 
-// `criterion_group!` generates an undocumented public function.
-#![allow(missing_docs)]
-
 use std::fs::File;
 use std::hint::black_box;
 use std::io::BufWriter;
-use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::Measurement;
+use criterion::Criterion;
 use vscpid_bench::reproduction_scenarios;
 use vscpid_sim::{builtin, run_scenario, CsvWriter, Observer};
 
-fn bench_experiments(c: &mut Criterion) {
+fn bench_experiments<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("paper_run");
     for name in ["paper-static", "paper-dynamic"] {
         let s = builtin(name).expect("built-in");
@@ -30,7 +27,7 @@ fn bench_experiments(c: &mut Criterion) {
     g.finish();
 }
 
-fn bench_reproduction(c: &mut Criterion) {
+fn bench_reproduction<M: Measurement>(c: &mut Criterion<M>) {
     let scenarios = reproduction_scenarios();
     let mut g = c.benchmark_group("reproduction_12_runs");
     g.sample_size(10);
@@ -65,12 +62,12 @@ fn bench_reproduction(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group! {
-    name = benches;
-    config = Criterion::default()
-        .sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2));
-    targets = bench_experiments, bench_reproduction
-}
-criterion_main!(benches);
+vscpid_bench::bench_main!(
+    |c: criterion::Criterion<_>| {
+        c.sample_size(10)
+            .warm_up_time(std::time::Duration::from_millis(500))
+            .measurement_time(std::time::Duration::from_secs(2))
+    },
+    bench_experiments,
+    bench_reproduction
+);

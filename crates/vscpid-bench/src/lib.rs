@@ -8,7 +8,8 @@
 //!   exercises both signs of the sliding surface (and both SMC model sets), not one branch;
 //! * [`Held`]: a plant with its input held over an interval (zero-order hold), as an
 //!   [`OdeSystem`] for `rk4_step` / `integrate_rk4`;
-//! * [`paper_model`]: the paper's model with the parameters of eq. (23).
+//! * [`paper_model`]: the paper's model with the parameters of eq. (23);
+//! * [`measure`]: criterion settings and a thread-CPU-time clock (`VSCPID_BENCH_CLOCK=cpu`).
 //!
 //! ## Why this crate does not inherit the workspace lints
 //! The workspace sets `unsafe_code = "forbid"`. `forbid` cannot be lifted by an inner
@@ -16,6 +17,8 @@
 //! the allocation test must implement `unsafe trait GlobalAlloc` to count allocations. This crate
 //! therefore repeats the workspace lints in its own `[lints]` table with `unsafe_code = "deny"`,
 //! and only `tests/alloc_free.rs` says `#![allow(unsafe_code)]`; everything else here is safe.
+
+pub mod measure;
 
 use vscpid_control::{
     AntiWindup, ControlLaw, ControlOutput, DerivativeMode, NominalModel, OutputLimits, Pid,
@@ -206,7 +209,51 @@ pub fn smc<T: Real>() -> Smc<T> {
     Smc::new(cfg)
 }
 
-/// All four laws with the fixtures above.
+/// The PID exactly as the built-in scenarios configure it: eq. (24) `Kp = 1000`, `Kd = 80`,
+/// `Ki = 0`, measured-rate derivative, conditional integration, ±1e6 limits (no `exp` call).
+pub fn pid_as_in_scenarios<T: Real>() -> Pid<T> {
+    let cfg = PidConfig::try_new(
+        PidGains {
+            kp: t(1000.0),
+            ki: t(0.0),
+            kd: t(80.0),
+        },
+        DerivativeMode::MeasuredRate,
+        OutputLimits::symmetric(t(1.0e6)).expect("valid limits"),
+        AntiWindup::Conditional,
+    )
+    .expect("valid PID");
+    Pid::new(cfg)
+}
+
+/// SMC as the built-in scenarios configure it (`sign` switching, ±1e6 limits).
+pub fn smc_sign<T: Real>() -> Smc<T> {
+    let s = smc::<T>();
+    let c = s.config();
+    Smc::new(
+        SmcConfig::try_new(
+            c.gains(),
+            c.model(),
+            Switching::Sign,
+            OutputLimits::symmetric(t(1.0e6)).expect("valid limits"),
+        )
+        .expect("valid SMC"),
+    )
+}
+
+/// The laws as the built-in scenarios and `vscpid reproduce` configure them (cheapest options:
+/// measured-rate derivative, no `exp`/`tanh` per update).
+pub fn laws_as_in_scenarios<T: Real>() -> [AnyLaw<T>; 4] {
+    [
+        AnyLaw::Pid(pid_as_in_scenarios()),
+        AnyLaw::Vspid(vspid()),
+        AnyLaw::Vscpid(vscpid()),
+        AnyLaw::Smc(smc_sign()),
+    ]
+}
+
+/// All four laws with the fixtures above (the most expensive options: PID with filtered
+/// derivative and back-calculation, i.e. two `exp` per update; SMC with `tanh`).
 pub fn laws<T: Real>() -> [AnyLaw<T>; 4] {
     [
         AnyLaw::Pid(pid()),

@@ -16,7 +16,8 @@ fn reference(model: &PaperModel, x: &[f64; 3], input: &PlantInput) -> [f64; 3] {
     [
         x[1],
         x[2],
-        -g * c.kc * k * x[0] - (g * c.kc * b + g * a * a + k / m) * x[1]
+        -g * c.kc * k * x[0]
+            - (g * c.kc * b + g * a * a + k / m) * x[1]
             - (g * c.kc * m + b / m) * x[2]
             + g * a * c.kq * u
             - g * c.kc * fl
@@ -42,7 +43,11 @@ fn check(model: &PaperModel) {
         let x = [0.1 * rng.next(), 0.5 * rng.next(), 50.0 * rng.next()];
         let input = PlantInput {
             // Every tenth sample exactly closed, to hit the `xv = 0` branch.
-            spool_command_m: if i % 10 == 0 { 0.0 } else { 2.0e-3 * rng.next() },
+            spool_command_m: if i % 10 == 0 {
+                0.0
+            } else {
+                2.0e-3 * rng.next()
+            },
             load_force_n: 5.0e3 * rng.next(),
             load_force_rate_n_per_s: 1.0e6 * rng.next(),
         };

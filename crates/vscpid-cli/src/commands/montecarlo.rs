@@ -232,3 +232,61 @@ pub fn robustness_blocks(
     b.push(Block::List(reasons));
     Ok(b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(shard: &str, runs: Option<u64>, out: &Path) -> Args {
+        Args {
+            scenario: PathBuf::from("robustness"),
+            runs,
+            seed: Some(3),
+            threads: 1,
+            shard: shard.into(),
+            out: out.to_path_buf(),
+        }
+    }
+
+    #[test]
+    fn bad_command_lines_are_errors_naming_the_value() {
+        let t = tempfile::tempdir().unwrap();
+        let ctx = Context { quiet: true };
+        for (shard, needle) in [
+            ("0/4", "1..=4"),
+            ("5/4", "1..=4"),
+            ("1/0", ">= 1"),
+            ("x", "K/N"),
+        ] {
+            let e = execute(&ctx, &args(shard, Some(10), t.path())).unwrap_err();
+            let msg = format!("{e:#}");
+            assert!(
+                msg.contains("--shard") && msg.contains(needle),
+                "{shard}: {msg}"
+            );
+        }
+        let e = execute(&ctx, &args("1/1", None, t.path())).unwrap_err();
+        assert!(format!("{e:#}").contains("--runs"));
+        let e = execute(&ctx, &args("1/1", Some(0), t.path())).unwrap_err();
+        assert!(format!("{e:#}").contains("--runs"));
+        // Nothing was written.
+        assert_eq!(std::fs::read_dir(t.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn a_bad_montecarlo_section_is_an_error_naming_the_key() {
+        let t = tempfile::tempdir().unwrap();
+        let path = t.path().join("s.toml");
+        std::fs::write(
+            &path,
+            "[montecarlo.parameters]\nmass = { distribution = \"uniform\", low = 1.5, high = 0.5 }\n",
+        )
+        .unwrap();
+        let e = load_study(&path).unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains("montecarlo.parameters.mass.low") && msg.contains("reversed"),
+            "{msg}"
+        );
+    }
+}
