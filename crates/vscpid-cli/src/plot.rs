@@ -20,6 +20,9 @@ pub struct Trace {
     pub position_m: Vec<f64>,
     /// Applied control output `u` (controller units).
     pub control: Vec<f64>,
+    /// The run diverged or faulted: its signals do not set the axis range and are clipped to it,
+    /// so one runaway run cannot flatten the others into a line.
+    pub failed: bool,
 }
 
 impl Trace {
@@ -104,12 +107,23 @@ fn time_range(traces: &[Trace]) -> (f64, f64) {
     (lo.max(0.0), hi)
 }
 
-fn finite_points(x: &[f64], y: &[f64], scale: f64) -> Vec<(f64, f64)> {
+/// Decimated finite points, with `y` (already scaled) clamped to `[lo, hi]`.
+fn finite_points(x: &[f64], y: &[f64], scale: f64, (lo, hi): (f64, f64)) -> Vec<(f64, f64)> {
     let ys: Vec<f64> = y.iter().map(|v| v * scale).collect();
     decimate(x, &ys, MAX_POINTS)
         .into_iter()
         .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .map(|(a, b)| (a, b.clamp(lo, hi)))
         .collect()
+}
+
+/// The label of a trace in a legend, marking a clipped failed run.
+fn legend_label(label: &str, failed: bool) -> String {
+    if failed {
+        format!("{label} (diverged, clipped)")
+    } else {
+        label.to_string()
+    }
 }
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -130,7 +144,15 @@ pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
         let (t0, t1) = time_range(traces);
         let panels = root.split_evenly((n, 1));
         for (i, (trace, area)) in traces.iter().zip(panels.iter()).enumerate() {
-            let (y0, y1) = range(trace.reference_m.iter().chain(trace.position_m.iter()));
+            // A failed run's panel is scaled to the reference (±100 %) and its position clipped.
+            let (y0, y1) = if trace.failed {
+                let (a, b) = range(trace.reference_m.iter());
+                let half = 0.5 * (b - a).max(1e-3);
+                (a - 2.0 * half, b + 2.0 * half)
+            } else {
+                range(trace.reference_m.iter().chain(trace.position_m.iter()))
+            };
+            let bounds = (y0 * 1e3, y1 * 1e3);
             let mut chart = ChartBuilder::on(area)
                 .caption(&trace.label, ("sans-serif", 16))
                 .margin(8)
@@ -146,7 +168,7 @@ pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
                 .map_err(err)?;
             chart
                 .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, &trace.reference_m, 1e3),
+                    finite_points(&trace.time_s, &trace.reference_m, 1e3, bounds),
                     BLACK.stroke_width(1),
                 ))
                 .map_err(err)?
@@ -155,11 +177,14 @@ pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
             let color = COLORS[i % COLORS.len()];
             chart
                 .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, &trace.position_m, 1e3),
+                    finite_points(&trace.time_s, &trace.position_m, 1e3, bounds),
                     color.stroke_width(2),
                 ))
                 .map_err(err)?
-                .label(format!("position y ({})", trace.label))
+                .label(format!(
+                    "position y ({})",
+                    legend_label(&trace.label, trace.failed)
+                ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
             chart
                 .configure_series_labels()
@@ -188,7 +213,15 @@ fn overlay(
         root.fill(&WHITE).map_err(err)?;
         let signals: Vec<Vec<f64>> = traces.iter().map(&signal).collect();
         let (t0, t1) = time_range(traces);
-        let (y0, y1) = range(signals.iter().flat_map(|s| s.iter()));
+        let any_ok = traces.iter().any(|t| !t.failed);
+        let (y0, y1) = range(
+            traces
+                .iter()
+                .zip(&signals)
+                .filter(|(t, _)| !any_ok || !t.failed)
+                .flat_map(|(_, s)| s.iter()),
+        );
+        let bounds = (y0 * scale, y1 * scale);
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 20))
             .margin(10)
@@ -206,11 +239,11 @@ fn overlay(
             let color = COLORS[i % COLORS.len()];
             chart
                 .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, s, scale),
+                    finite_points(&trace.time_s, s, scale, bounds),
                     color.stroke_width(2),
                 ))
                 .map_err(err)?
-                .label(trace.label.clone())
+                .label(legend_label(&trace.label, trace.failed))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
         }
         chart
@@ -265,7 +298,30 @@ mod tests {
             reference_m,
             position_m,
             control,
+            failed: false,
         }
+    }
+
+    #[test]
+    fn a_failed_run_does_not_set_the_axis_range() {
+        let ok = trace("PID");
+        let mut bad = trace("VSPID");
+        bad.position_m
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, y)| *y = 1e16 * i as f64);
+        bad.failed = true;
+        let e = errors("Fig. 6", &[ok.clone(), bad.clone()]).unwrap();
+        // The axis follows the good run's ±1 mm error; the runaway run's 1e19 mm is clipped.
+        assert!(!e.contains("0000000000"), "axis scaled by the failed run");
+        assert!(e.contains("VSPID (diverged, clipped)"));
+        let t = trajectories("Fig. 5", &[ok, bad]).unwrap();
+        assert!(!t.contains("0000000000"));
+        // Without the flag the same data does set the range (the test can fail).
+        let mut unflagged = trace("VSPID");
+        unflagged.position_m = vec![1e19; unflagged.time_s.len()];
+        let e = errors("Fig. 6", &[trace("PID"), unflagged]).unwrap();
+        assert!(e.contains("0000000000"));
     }
 
     #[test]

@@ -196,10 +196,12 @@ fn execute_job(job: &Job) -> Result<RunData> {
             })
         }
     };
+    let mut trace = tracer.trace;
+    trace.failed = failure.is_some();
     Ok(RunData {
         controller,
         model,
-        trace: tracer.trace,
+        trace,
         summary,
         failure,
     })
