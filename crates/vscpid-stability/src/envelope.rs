@@ -6,6 +6,9 @@ use crate::alphas::Alphas;
 use crate::error::{non_negative, positive, StabilityError};
 use crate::rho::{Direction, Gains, Mechanics, PointCoefficients, Qgp, Rhos};
 
+/// The most grid points per envelope axis `validate` accepts (10⁸ evaluations at most).
+pub const MAX_GRID_POINTS: usize = 10_000;
+
 /// A plant that can give the linearised coefficients of model (3) at an operating point.
 pub trait PlantCoefficientModel {
     /// Mass, damping and stiffness of the load.
@@ -56,18 +59,18 @@ impl Envelope {
         }
         non_negative("envelope.spool_max_m", self.spool_max_m)?;
         let need = if hi > lo { 2 } else { 1 };
-        if self.load_pressure_points < need {
+        if self.load_pressure_points < need || self.load_pressure_points > MAX_GRID_POINTS {
             return Err(StabilityError::InvalidInput {
                 field: "envelope.load_pressure_points",
                 value: self.load_pressure_points as f64,
-                allowed: ">= 2 (>= 1 when min = max)",
+                allowed: "in [2, 10000] (>= 1 when min = max)",
             });
         }
-        if self.spool_points < 2 {
+        if !(2..=MAX_GRID_POINTS).contains(&self.spool_points) {
             return Err(StabilityError::InvalidInput {
                 field: "envelope.spool_points",
                 value: self.spool_points as f64,
-                allowed: ">= 2",
+                allowed: "in [2, 10000]",
             });
         }
         Ok(())

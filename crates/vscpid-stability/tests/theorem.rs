@@ -266,6 +266,26 @@ fn input_errors_are_typed() {
             ..
         })
     ));
+    for huge in [10_001, usize::MAX] {
+        let mut inputs = sine_inputs(Gains::paper(), 0.0);
+        inputs.envelope.spool_points = huge;
+        assert!(matches!(
+            evaluate(&HandModel, &inputs),
+            Err(StabilityError::InvalidInput {
+                field: "envelope.spool_points",
+                ..
+            })
+        ));
+        let mut inputs = sine_inputs(Gains::paper(), 0.0);
+        inputs.envelope.load_pressure_points = huge;
+        assert!(matches!(
+            evaluate(&HandModel, &inputs),
+            Err(StabilityError::InvalidInput {
+                field: "envelope.load_pressure_points",
+                ..
+            })
+        ));
+    }
     let mut inputs = sine_inputs(Gains::paper(), 0.0);
     inputs.envelope.load_pressure_max_pa = -1.0;
     assert!(evaluate(&HandModel, &inputs).is_err());
