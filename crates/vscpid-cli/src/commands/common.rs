@@ -103,17 +103,47 @@ impl RunData {
     }
 }
 
-/// Collects what the plots need, without keeping whole sample records.
+/// At most about this many samples per run are kept for the plots (which decimate further to a
+/// few thousand points); the CSV always has every sample.
+const MAX_TRACE_SAMPLES: u64 = 200_000;
+
+/// Collects what the plots need, without keeping whole sample records: every `stride`-th
+/// sample (memory stays bounded whatever the duration and rate), and the peak |y| over all of
+/// them (NaN counts as infinite), for the divergence check.
 struct TraceObserver {
     trace: Trace,
+    stride: u64,
+    peak_abs_position_m: f64,
+}
+
+impl TraceObserver {
+    fn new(label: String, total_samples: u64) -> Self {
+        Self {
+            trace: Trace {
+                label,
+                ..Trace::default()
+            },
+            stride: total_samples.div_ceil(MAX_TRACE_SAMPLES).max(1),
+            peak_abs_position_m: 0.0,
+        }
+    }
 }
 
 impl Observer for TraceObserver {
     fn on_sample(&mut self, s: &SampleRecord) {
+        let y = s.plant.position_m;
+        self.peak_abs_position_m = if y.is_nan() {
+            f64::INFINITY
+        } else {
+            self.peak_abs_position_m.max(y.abs())
+        };
+        if s.step % self.stride != 0 {
+            return;
+        }
         let t = &mut self.trace;
         t.time_s.push(s.time_s);
         t.reference_m.push(s.reference.position_m);
-        t.position_m.push(s.plant.position_m);
+        t.position_m.push(y);
         t.control.push(s.control.u);
     }
 }
@@ -124,15 +154,8 @@ const STROKE_TOLERANCE: f64 = 1.05;
 /// A run whose piston leaves the cylinder (`|y| > 1.05 × stroke/2`, `[plant.twochamber]
 /// stroke_m`, 0 at mid-stroke) has diverged even if its state stayed finite: the paper model has
 /// no end stops.
-fn left_stroke(scenario: &Scenario, trace: &Trace) -> Option<String> {
+fn left_stroke(scenario: &Scenario, peak: f64) -> Option<String> {
     let half = 0.5 * scenario.plant.twochamber.stroke_m;
-    let peak = trace.position_m.iter().fold(0.0_f64, |m, y| {
-        if y.is_nan() {
-            f64::INFINITY
-        } else {
-            m.max(y.abs())
-        }
-    });
     (peak > STROKE_TOLERANCE * half).then(|| {
         format!(
             "diverged: |y| reached {} m, outside the cylinder (stroke/2 = {} m)",
@@ -151,12 +174,10 @@ fn execute_job(job: &Job) -> Result<RunData> {
         .get(job.controller_index)
         .with_context(|| format!("no controller #{}", job.controller_index))?;
     let controller = spec.name();
-    let mut tracer = TraceObserver {
-        trace: Trace {
-            label: controller.clone(),
-            ..Trace::default()
-        },
-    };
+    let mut tracer = TraceObserver::new(
+        controller.clone(),
+        job.scenario.run_config().last_sample().saturating_add(1),
+    );
     let mut file = AtomicFile::create(&job.csv_path)?;
     let result = {
         let mut csv = CsvWriter::new(&mut file);
@@ -183,7 +204,7 @@ fn execute_job(job: &Job) -> Result<RunData> {
                     summary.stats.controller_faults
                 ))
             } else {
-                left_stroke(&job.scenario, &tracer.trace)
+                left_stroke(&job.scenario, tracer.peak_abs_position_m)
             };
             (Some(summary), failure)
         }
@@ -483,15 +504,36 @@ mod tests {
     #[test]
     fn leaving_the_stroke_is_a_divergence() {
         let s = vscpid_sim::builtin("paper-static").unwrap();
-        let mut t = Trace {
-            position_m: vec![0.0, 0.05, -0.09],
-            ..Trace::default()
+        // stroke 0.18 m: |y| up to 1.05 × 0.09 m is inside.
+        assert_eq!(left_stroke(&s, 0.09), None);
+        assert!(left_stroke(&s, 1e3).unwrap().contains("diverged"));
+        assert!(left_stroke(&s, f64::INFINITY).is_some());
+    }
+
+    #[test]
+    fn the_trace_is_strided_but_the_peak_sees_every_sample() {
+        let mut obs = TraceObserver::new("x".into(), 1_000_000);
+        assert_eq!(obs.stride, 5);
+        let mut rec = SampleRecord {
+            step: 0,
+            time_s: 0.0,
+            reference: Default::default(),
+            plant: Default::default(),
+            measured: Default::default(),
+            control: vscpid_control::ControlOutput::safe(vscpid_control::Fault::None),
+            spool_command_m: 0.0,
+            load_force_n: 0.0,
         };
-        assert_eq!(left_stroke(&s, &t), None);
-        t.position_m.push(1e3);
-        assert!(left_stroke(&s, &t).unwrap().contains("diverged"));
-        t.position_m = vec![f64::NAN];
-        assert!(left_stroke(&s, &t).is_some());
+        for step in 0..1_000_000u64 {
+            rec.step = step;
+            rec.time_s = step as f64 * 1e-6;
+            // One excursion on a sample the stride skips.
+            rec.plant.position_m = if step == 123_457 { -0.5 } else { 0.01 };
+            obs.on_sample(&rec);
+        }
+        assert_eq!(obs.trace.time_s.len(), 200_000);
+        assert_eq!(obs.peak_abs_position_m, 0.5);
+        assert!(!obs.trace.position_m.contains(&-0.5));
     }
 
     #[test]
