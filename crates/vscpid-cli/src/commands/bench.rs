@@ -3,8 +3,10 @@
 //! RK4 substeps and model fidelity; `--scenario FILE` times one scenario file (used by
 //! `bench/compare_scipy.py`).
 //!
-//! Wall-clock figures are the best of `--repeats` runs (the least disturbed by other work on the
-//! machine). They are measurements to read, never asserted by a test; the criterion suite in
+//! Figures are, where Linux provides it, the thread's CPU time (`/proc/thread-self/schedstat`:
+//! time spent descheduled on a loaded machine is not counted) averaged over batches of at least
+//! 0.25 s; elsewhere, or with `--wall`, the best wall time of `--repeats` runs. They are measurements to read, never asserted by a
+//! test; the criterion suite in
 //! `crates/vscpid-bench` gives the same figures with confidence intervals (see
 //! `docs/performance.md`).
 
@@ -27,8 +29,11 @@ use super::Context;
 #[derive(Debug, clap::Args)]
 #[command(
     long_about = "Measure the simulator on this machine and print a Markdown table: for \
-each plant model at the default sample rate, simulated seconds per wall second, nanoseconds \
-per controller update and per RK4 substep, with the machine it ran on. Takes a few seconds.\n\n\
+each plant model at the default sample rate, simulated seconds per second, nanoseconds \
+per controller update and per RK4 substep, with the machine it ran on. Takes a few seconds. \
+Times are the thread's CPU time where Linux provides it (so a loaded machine does not inflate \
+them), averaged over at least 0.25 s per figure; else, or with --wall, the best wall time of \
+--repeats runs.\n\n\
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\
 --scenario FILE times every controller of a scenario file instead (--json for one JSON line)."
@@ -46,11 +51,17 @@ pub struct Args {
     /// With --scenario: print one JSON line (`best_run_s`, `samples`, ...) instead of Markdown.
     #[arg(long, requires = "scenario")]
     pub json: bool,
+    /// Measure wall time even where the thread's CPU time is available (the default clock,
+    /// which does not count time spent descheduled on a loaded machine).
+    #[arg(long)]
+    pub wall: bool,
 }
 
 /// Runs the command.
 pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
     let repeats = args.repeats as usize;
+    let clock = Clock::select(args.wall);
+    CLOCK.with(|c| c.set(clock));
     if let Some(path) = &args.scenario {
         let scenario = load_scenario(path)?;
         return time_scenario(&scenario, repeats, args.json);
@@ -98,28 +109,89 @@ fn machine_info() -> String {
         .filter(|o| o.status.success())
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_else(|| "rustc not found".into());
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".into());
     let profile = if cfg!(debug_assertions) {
         "debug (figures are meaningless: use `cargo run --release`)"
     } else {
         "release"
     };
     format!(
-        "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}; {rustc} (PATH); \
-         vscpid {} {profile} build",
+        "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}, load average {load}; \
+         {rustc} (PATH); vscpid {} {profile} build; clock: {}",
         std::env::consts::OS,
         env!("CARGO_PKG_VERSION"),
+        CLOCK.with(|c| c.get()).name(),
     )
 }
 
-/// Best wall time (s) of `repeats` calls of `f`, and its last result.
+/// The thread's CPU time (s) from `/proc/thread-self/schedstat` (Linux; nanoseconds on CPU),
+/// `None` where unavailable.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = text.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
+/// Which clock [`best_of`] uses: thread CPU time where available (robust on a loaded, shared
+/// machine: time spent descheduled is not counted), else wall time; `--wall` forces wall time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Clock {
+    /// `/proc/thread-self/schedstat`.
+    ThreadCpu,
+    /// `std::time::Instant`.
+    Wall,
+}
+
+impl Clock {
+    fn select(force_wall: bool) -> Self {
+        if !force_wall && thread_cpu_s().is_some() {
+            Clock::ThreadCpu
+        } else {
+            Clock::Wall
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Clock::ThreadCpu => "thread CPU time",
+            Clock::Wall => "wall time",
+        }
+    }
+}
+
+thread_local! {
+    static CLOCK: std::cell::Cell<Clock> = const { std::cell::Cell::new(Clock::Wall) };
+}
+
+/// CPU time (s) accumulated per measurement with the CPU clock: the kernel updates a thread's
+/// run time at scheduler ticks (4 ms here), so one short call cannot be timed by it; the mean
+/// over calls totalling at least this much is accurate to about 2 %.
+const MIN_CPU_BATCH_S: f64 = 0.25;
+
+/// Time (s) of one call of `f` on the selected [`Clock`], and its last result: with wall time
+/// the best of `repeats` calls; with thread CPU time the mean over at least `repeats` calls and
+/// at least [`MIN_CPU_BATCH_S`] of CPU.
 fn best_of<R>(repeats: usize, mut f: impl FnMut() -> Result<R>) -> Result<(f64, R)> {
-    let mut best = f64::INFINITY;
+    let clock = CLOCK.with(|c| c.get());
     let mut last = None;
+    if let (Clock::ThreadCpu, Some(c0)) = (clock, thread_cpu_s()) {
+        let mut n = 0usize;
+        loop {
+            last = Some(f()?);
+            n += 1;
+            let spent = thread_cpu_s().unwrap_or(c0) - c0;
+            if n >= repeats.max(1) && spent >= MIN_CPU_BATCH_S {
+                return Ok((spent / n as f64, last.expect("at least one call")));
+            }
+        }
+    }
+    let mut best = f64::INFINITY;
     for _ in 0..repeats.max(1) {
         let t = Instant::now();
-        let r = f()?;
+        last = Some(f()?);
         best = best.min(t.elapsed().as_secs_f64());
-        last = Some(r);
     }
     Ok((best, last.expect("at least one repeat")))
 }
@@ -162,14 +234,15 @@ fn time_scenario(s: &Scenario, repeats: usize, json: bool) -> Result<()> {
     if json {
         println!(
             "{{\"scenario\":{:?},\"controllers\":{},\"repeats\":{repeats},\"best_run_s\":{best},\
-             \"samples\":{samples},\"simulated_s\":{simulated}}}",
+             \"samples\":{samples},\"simulated_s\":{simulated},\"clock\":{:?}}}",
             s.name,
-            s.controllers.len()
+            s.controllers.len(),
+            CLOCK.with(|c| c.get()).name()
         );
     } else {
         println!("{}", machine_info());
         println!();
-        println!("| scenario | controllers | samples | best wall (ms) | simulated s / wall s |");
+        println!("| scenario | controllers | samples | best time (ms) | simulated s per s |");
         println!("|---|---:|---:|---:|---:|");
         println!(
             "| {} | {} | {samples} | {:.3} | {:.0} |",
@@ -273,11 +346,12 @@ fn default_table(repeats: usize) -> Result<String> {
     let h = 1.0 / rate / substeps as f64;
     out.push_str(&format!(
         "Closed loop `paper-dynamic` (VSCPID, u in mm), {rate:.0} Hz, {substeps} RK4 substeps \
-         ({:.1} µs), {duration} s simulated; best of {repeats}.\n\n",
-        h * 1e6
+         ({:.1} µs), {duration} s simulated; {}.\n\n",
+        h * 1e6,
+        CLOCK.with(|c| c.get()).name()
     ));
     out.push_str(
-        "| model | states | simulated s / wall s | µs / sample | ns / RK4 substep | ns / update (PID, VSPID, VSCPID) |\n",
+        "| model | states | simulated s per s | µs / sample | ns / RK4 substep | ns / update (PID, VSPID, VSCPID) |\n",
     );
     out.push_str("|---|---:|---:|---:|---:|---|\n");
     for (model, states) in [(PlantModelKind::Paper, 3), (PlantModelKind::Twochamber, 6)] {
@@ -368,10 +442,12 @@ fn cost_model(repeats: usize) -> Result<String> {
     groups.push(("model fidelity (1 s, 10 kHz, 4 substeps)", g));
 
     let mut out = String::from(
-        "Cost model: `paper-dynamic`, VSCPID, best of each point. Expect \
-         `wall ≈ samples × (c_sample + substeps × c_rk4(model))`.\n\n",
+        "Cost model: `paper-dynamic`, VSCPID, one time per point. Expect \
+         `time ≈ samples × (c_sample + substeps × c_rk4(model))`.\n\n",
     );
-    out.push_str("| varied | point | samples | RK4 steps | wall (ms) | ns / sample | simulated s / wall s |\n");
+    out.push_str(
+        "| varied | point | samples | RK4 steps | time (ms) | ns / sample | simulated s per s |\n",
+    );
     out.push_str("|---|---|---:|---:|---:|---:|---:|\n");
     for (what, points) in &groups {
         for p in points {
