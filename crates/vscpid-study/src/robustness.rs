@@ -103,9 +103,9 @@ pub fn robustness_verdict(s: &Summary, candidate: &str) -> (RobustnessVerdict, V
                 against = true;
             }
             reasons.push(format!(
-                "{m}: {candidate} beats {other} in {:.1} % of the runs (Wilcoxon p = {:.3e})",
+                "{m}: {candidate} beats {other} in {:.1} % of the runs (Wilcoxon p = {})",
                 100.0 * rate,
-                p.wilcoxon.p_value
+                crate::summary::pval(p.wilcoxon.p_value)
             ));
         }
     }

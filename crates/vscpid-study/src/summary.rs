@@ -345,9 +345,13 @@ pub fn g(x: f64) -> String {
     }
 }
 
-fn pval(p: f64) -> String {
+/// A p-value for tables.
+pub fn pval(p: f64) -> String {
     if p.is_nan() {
         "-".into()
+    } else if p == 0.0 {
+        // 2(1 − Φ(|z|)) underflows for |z| > 38.
+        "< 1e-300".into()
     } else if p < 1e-4 {
         format!("{p:.1e}")
     } else {

@@ -205,7 +205,7 @@ pub fn robustness_blocks(
                         p.wins.b_wins.to_string(),
                         format!("{:.3}", p.wins.win_rate()),
                         g(p.median_diff),
-                        format!("{:.3e}", p.wilcoxon.p_value),
+                        vscpid_study::summary::pval(p.wilcoxon.p_value),
                     ]
                 })
                 .collect(),
