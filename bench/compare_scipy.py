@@ -15,10 +15,13 @@ What it does, in one invocation:
    (`vscpid run SCENARIO.toml --out DIR`), reading back the per-controller CSV;
 3. compares the two position trajectories sample by sample and prints max |dy| (m); exits 1
    when it exceeds the tolerance (`--tolerance-m`, default 1e-6 m);
-4. times both over the SAME simulated duration and prints the wall-time ratio. The vscpid time
-   is taken in-process with `vscpid bench --scenario SCENARIO.toml` (best of several repeats),
-   and also, more conservatively, as the wall time of the whole `vscpid run` process (start-up,
-   scenario parsing and CSV writing included).
+4. times both over the SAME simulated duration and prints the time ratio. The vscpid time is
+   taken in-process with `vscpid bench --scenario SCENARIO.toml --json` (thread CPU time on
+   Linux, else best wall time) and compared with the SciPy loop's time on the same clock
+   (process CPU time, or wall); also, more conservatively, as the best wall time of the whole
+   `vscpid run` process (start-up, scenario parsing, CSVs, plots and report included).
+   `--accuracy-sweep` reruns SciPy at looser tolerances and reports the ratio at the loosest
+   one that is still as accurate as vscpid (equal accuracy).
 
 The SciPy side is slow (about a millisecond of Python per 100 us sample); `--duration` shortens
 BOTH sides equally (default: the full 2 s dynamic experiment).
@@ -269,7 +272,7 @@ def main():
     ap.add_argument(
         "--accuracy-sweep",
         action="store_true",
-        help="also rerun SciPy at rtol 1e-3..1e-8 and time it at the accuracy vscpid reaches",
+        help="also rerun SciPy at rtol 1e-2..1e-8 and time it at the accuracy vscpid reaches",
     )
     args = ap.parse_args()
 
@@ -295,6 +298,7 @@ def main():
         t_rs, y_rs, csv_path = read_positions(out_dir)
 
         inproc_s = None
+        inproc_clock = "wall time"
         try:
             res = subprocess.run(
                 [exe, "bench", "--scenario", scen, "--repeats", str(args.repeats), "--json"],
@@ -302,7 +306,9 @@ def main():
                 text=True,
                 check=True,
             )
-            inproc_s = float(json.loads(res.stdout.strip().splitlines()[-1])["best_run_s"])
+            rec = json.loads(res.stdout.strip().splitlines()[-1])
+            inproc_s = float(rec["best_run_s"])
+            inproc_clock = rec.get("clock", "wall time")
         except (subprocess.CalledProcessError, ValueError, KeyError, IndexError) as e:
             print(f"(in-process timing unavailable: {e})", file=sys.stderr)
 
@@ -311,9 +317,9 @@ def main():
             f"{args.duration:g} s at {args.rate:g} Hz ...",
             file=sys.stderr,
         )
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         y_py, nfev = simulate_scipy(args.duration, args.rate, args.rtol, atol)
-        scipy_s = time.perf_counter() - t0
+        scipy_s, scipy_cpu_s = time.perf_counter() - t0, time.process_time() - c0
 
         if len(y_py) != len(y_rs):
             raise RuntimeError(f"sample counts differ: SciPy {len(y_py)}, vscpid {len(y_rs)}")
@@ -326,33 +332,37 @@ def main():
         print(f"- SciPy: solve_ivp RK45 per sample, rtol {args.rtol:g}, {nfev} RHS evaluations")
         print(f"- max |dy| = {dy[worst]:.3e} m at t = {t_rs[worst]:.4f} s "
               f"(tolerance {args.tolerance_m:g} m); max |y| = {np.max(np.abs(y_rs)):.4f} m")
-        print(f"- SciPy wall: {scipy_s:.3f} s")
+        print(f"- SciPy wall: {scipy_s:.3f} s (CPU {scipy_cpu_s:.3f} s)")
         print(f"- vscpid `run` process wall (start-up + CSV): {process_s * 1e3:.2f} ms, "
               f"ratio {scipy_s / process_s:.0f}x")
         if inproc_s is not None:
-            print(f"- vscpid in-process simulation: {inproc_s * 1e3:.3f} ms, "
-                  f"ratio {scipy_s / inproc_s:.0f}x")
+            same = scipy_cpu_s if inproc_clock != "wall time" else scipy_s
+            print(f"- vscpid in-process simulation ({inproc_clock}): {inproc_s * 1e3:.3f} ms; "
+                  f"ratio on the same clock: {same / inproc_s:.0f}x")
         if args.accuracy_sweep:
             # "Equal accuracy": the tight run above is the reference; each looser SciPy run's
             # own error against it is compared with vscpid's (= max |dy| above).
             print()
-            print("| SciPy rtol | max abs error vs tight SciPy (m) | SciPy wall (s) | ratio to vscpid in-process |")
-            print("|---:|---:|---:|---:|")
+            print("| SciPy rtol | max abs error vs tight SciPy (m) | SciPy wall (s) | SciPy CPU (s) "
+                  "| ratio to vscpid (same clock) |")
+            print("|---:|---:|---:|---:|---:|")
             equal = None
-            for rtol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
-                t0 = time.perf_counter()
+            for rtol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+                t0, c0 = time.perf_counter(), time.process_time()
                 y_l, _ = simulate_scipy(args.duration, args.rate, rtol, atol * (rtol / args.rtol))
-                wall = time.perf_counter() - t0
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
                 err = float(np.max(np.abs(y_l - y_py)))
-                ratio = wall / inproc_s if inproc_s else float("nan")
-                print(f"| {rtol:g} | {err:.2e} | {wall:.3f} | {ratio:.0f}x |")
+                same = cpu if inproc_clock != "wall time" else wall
+                ratio = same / inproc_s if inproc_s else float("nan")
+                print(f"| {rtol:g} | {err:.2e} | {wall:.3f} | {cpu:.3f} | {ratio:.0f}x |")
                 if equal is None and err <= dy[worst]:
-                    equal = (rtol, wall, ratio)
+                    equal = (rtol, cpu, ratio)
             print(f"| vscpid RK4 x{args.substeps} | {dy[worst]:.2e} | "
-                  f"{(inproc_s or float('nan')):.4f} | 1x |")
+                  f"{(inproc_s or float('nan')):.4f} | | 1x |")
             if equal:
                 print(f"\n- equal accuracy: SciPy needs rtol {equal[0]:g} to be as accurate as "
-                      f"vscpid: {equal[1]:.3f} s, {equal[2]:.0f}x the vscpid in-process time")
+                      f"vscpid: {equal[1]:.3f} s CPU, {equal[2]:.0f}x the vscpid in-process time "
+                      "(same clock)")
             else:
                 print("\n- equal accuracy: no swept SciPy rtol is as accurate as vscpid; the "
                       "tight run above is the fair comparison")
