@@ -312,6 +312,11 @@ fn every_example_loads_and_runs() {
         if path.extension().and_then(|e| e.to_str()) != Some("toml") {
             continue;
         }
+        // Study files (a `[montecarlo]` section, docs/robustness.md) are run by vscpid-study.
+        let text = std::fs::read_to_string(&path).unwrap();
+        if text.lines().any(|l| l.trim_start().starts_with("[montecarlo")) {
+            continue;
+        }
         count += 1;
         let mut s =
             Scenario::from_toml_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
