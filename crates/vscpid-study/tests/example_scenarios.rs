@@ -1,4 +1,4 @@
-//! The shipped study scenarios parse, validate and run.
+//! The shipped study scenarios (`examples/montecarlo-*.toml`) parse, validate and run.
 
 use std::path::PathBuf;
 
@@ -7,11 +7,12 @@ use vscpid_study::{Evaluator, Sampler};
 
 #[test]
 fn shipped_study_scenarios_run() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
     let mut count = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let path = e.unwrap().path();
-        if path.extension().and_then(|x| x.to_str()) != Some("toml") {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !(name.starts_with("montecarlo-") && name.ends_with(".toml")) {
             continue;
         }
         count += 1;
