@@ -314,7 +314,10 @@ fn every_example_loads_and_runs() {
         }
         // Study files (a `[montecarlo]` section, docs/robustness.md) are run by vscpid-study.
         let text = std::fs::read_to_string(&path).unwrap();
-        if text.lines().any(|l| l.trim_start().starts_with("[montecarlo")) {
+        if text
+            .lines()
+            .any(|l| l.trim_start().starts_with("[montecarlo"))
+        {
             continue;
         }
         count += 1;
