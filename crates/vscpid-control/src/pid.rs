@@ -163,11 +163,58 @@ impl<T: Real> PidState<T> {
     }
 }
 
+/// The `dt`-dependent factors of the derivative filter and of the back-calculation, for the last
+/// `dt` seen: with a constant sample period they cost no `exp` per update (they were 2/3 of the
+/// update's time, see `docs/performance.md`). A pure function of `(config, dt)`, computed with the
+/// same expressions as before, so outputs are bit-for-bit unchanged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DtFactors<T> {
+    /// The `dt` these are for; 0 (never a valid `dt`) means "not computed yet".
+    dt: T,
+    /// `β = exp(-dt/τ)` of [`DerivativeMode::Filtered`] (0 otherwise).
+    beta: T,
+    /// `(1 - β)/dt`, saturated.
+    gain: T,
+    /// `1 - exp(-dt/Tt)` of [`AntiWindup::BackCalculation`] (0 otherwise).
+    tracking: T,
+}
+
+impl<T: Real> DtFactors<T> {
+    fn unset() -> Self {
+        Self {
+            dt: T::ZERO,
+            beta: T::ZERO,
+            gain: T::ZERO,
+            tracking: T::ZERO,
+        }
+    }
+
+    fn compute(cfg: &PidConfig<T>, dt: T) -> Self {
+        let beta = match cfg.derivative {
+            DerivativeMode::Filtered { time_constant_s } => (-(dt / time_constant_s)).exp(),
+            _ => T::ZERO,
+        };
+        let tracking = match cfg.anti_windup {
+            AntiWindup::BackCalculation { tracking_time_s } => {
+                T::ONE - (-(dt / tracking_time_s)).exp()
+            }
+            _ => T::ZERO,
+        };
+        Self {
+            dt,
+            beta,
+            gain: sat((T::ONE - beta) / dt),
+            tracking,
+        }
+    }
+}
+
 /// The traditional PID of Section 5: `u = -(Kp*e1 + Ki*∫e1 + Kd*e1')`, clamped.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pid<T> {
     config: PidConfig<T>,
     state: PidState<T>,
+    factors: DtFactors<T>,
 }
 
 impl<T: Real> Pid<T> {
@@ -176,6 +223,7 @@ impl<T: Real> Pid<T> {
         Self {
             config,
             state: PidState::cleared(),
+            factors: DtFactors::unset(),
         }
     }
 
@@ -205,6 +253,7 @@ impl<T: Real> Pid<T> {
             st.integral = add(st.integral, sub(pd_old, pd_new));
         }
         self.config = config;
+        self.factors = DtFactors::unset();
     }
 }
 
@@ -226,14 +275,17 @@ impl<T: Real> ControlLaw<T> for Pid<T> {
         let g = cfg.gains;
         let (e1, e2, _) = errors(signals);
         let st = self.state;
+        if self.factors.dt != dt {
+            self.factors = DtFactors::compute(&cfg, dt);
+        }
+        let factors = self.factors;
 
         // Derivative e1'.
         let derivative = match cfg.derivative {
             DerivativeMode::MeasuredRate => e2,
-            DerivativeMode::Filtered { time_constant_s } => {
+            DerivativeMode::Filtered { .. } => {
                 if st.primed {
-                    let beta = (-(dt / time_constant_s)).exp();
-                    let gain = sat((T::ONE - beta) / dt);
+                    let (beta, gain) = (factors.beta, factors.gain);
                     add(mul(beta, st.derivative), mul(gain, sub(e1, st.last_e1)))
                 } else {
                     T::ZERO
@@ -273,10 +325,10 @@ impl<T: Real> ControlLaw<T> for Pid<T> {
                 };
                 (i, i)
             }
-            AntiWindup::BackCalculation { tracking_time_s } => {
+            AntiWindup::BackCalculation { .. } => {
                 let v = add(pd_term, candidate);
                 let u = limits.clamp(v);
-                let k = T::ONE - (-(dt / tracking_time_s)).exp();
+                let k = factors.tracking;
                 (candidate, add(candidate, mul(k, sub(u, v))))
             }
         };

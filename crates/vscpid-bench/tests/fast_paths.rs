@@ -1,6 +1,9 @@
-//! `PaperModel::derivatives` must equal, bit for bit, eq. (3) written with the public
-//! `load_pressure` and `coefficients` (the reference form), so that any speed-up of the hot path
-//! (constants hoisted out of the call) cannot change a single trajectory.
+//! The hot-path speed-ups must not change a single number:
+//!
+//! * `PaperModel::derivatives` (constants hoisted into `new`) equals, bit for bit, eq. (3)
+//!   written with the public `load_pressure` and `coefficients` (the reference form);
+//! * the PID's cached `exp(-dt/τ)` factors give the same outputs as factors recomputed at every
+//!   update.
 
 use vscpid_bench::paper_model;
 use vscpid_plant::{Direction, PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput};
@@ -77,4 +80,25 @@ fn derivatives_equal_the_reference_form_bit_for_bit() {
         ..PaperParamsSpec::paper_eq23()
     };
     check(&PaperModel::new(PaperParams::try_new(spec).expect("valid")));
+}
+
+/// The PID's cached `exp` factors (computed once per distinct `dt`) give the same outputs as
+/// factors recomputed at every update (forced by re-setting the same configuration, which
+/// invalidates the cache and re-bases the integral by `pd_old - pd_new = 0`).
+#[test]
+fn pid_cached_dt_factors_equal_recomputed_ones() {
+    use vscpid_bench::{pid, signal_cycle};
+    use vscpid_control::ControlLaw;
+    let sig = signal_cycle::<f64>();
+    let mut cached = pid::<f64>();
+    let mut fresh = pid::<f64>();
+    let cfg = *fresh.config();
+    for k in 0..2000 {
+        // Mostly constant dt, with a few changes (the cache must follow them).
+        let dt = if k % 500 < 3 { 2.0e-3 } else { 1.0e-3 };
+        fresh.set_config(cfg);
+        let a = cached.update(&sig[k % sig.len()], dt);
+        let b = fresh.update(&sig[k % sig.len()], dt);
+        assert_eq!(a, b, "sample {k}");
+    }
 }
