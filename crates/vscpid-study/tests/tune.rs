@@ -129,3 +129,34 @@ fn tune_errors() {
         .to_string()
         .contains("vscpid"));
 }
+
+#[test]
+fn a_continuous_switching_function_also_tunes_its_boundary_layer() {
+    use vscpid_sim::scenario::SwitchingKind;
+    let mut s = scenario();
+    for c in &mut s.controllers {
+        if let ControllerSpec::Vscpid(v) = c {
+            v.switching = SwitchingKind::Saturation;
+            v.switching_width = 5.0;
+        }
+    }
+    let target = TuneTarget::first_vscpid(s).unwrap();
+    let opts = TuneOptions {
+        metric: MetricKind::Rmse,
+        iterations: 8,
+        seed: 5,
+        min_relative_margin: 0.0,
+    };
+    let r = tune(std::slice::from_ref(&target), opts, &margins).unwrap();
+    assert_eq!(r.start.names().last(), Some(&"switching_width"));
+    assert_eq!(r.start.switching_width, Some(5.0));
+    assert!(r.best.switching_width.is_some_and(|w| w > 0.0));
+    assert!(r.best_metric <= r.start_metric.unwrap());
+    assert!(r.best_margins.iter().all(|&m| m > 0.0));
+    // The tuned width reaches the scenario.
+    let tuned = target.with_gains(&r.best);
+    match &tuned.controllers[target.controller] {
+        ControllerSpec::Vscpid(v) => assert_eq!(Some(v.switching_width), r.best.switching_width),
+        _ => unreachable!(),
+    }
+}
