@@ -19,8 +19,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use vscpid_bench::{
-    laws, paper_model, reproduction_scenarios, signal_cycle, two_chamber_model, Held,
-    SAMPLE_PERIOD_S,
+    laws, laws_as_in_scenarios, paper_model, reproduction_scenarios, signal_cycle,
+    two_chamber_model, Held, SAMPLE_PERIOD_S,
 };
 use vscpid_control::{Real, TrackingSignals};
 use vscpid_ode::{integrate_rk4, rk4_step};
@@ -85,7 +85,7 @@ fn the_counter_counts() {
 fn laws_allocate_nothing<T: Real>() {
     let sig = signal_cycle::<T>();
     let dt = T::from_f64(SAMPLE_PERIOD_S);
-    for mut law in laws::<T>() {
+    for mut law in laws::<T>().into_iter().chain(laws_as_in_scenarios::<T>()) {
         let (n, _) = allocations(|| {
             let mut acc = T::ZERO;
             for _ in 0..10 {
