@@ -102,19 +102,30 @@ impl Observer for MetricsObserver {
     }
 }
 
+/// The header of [`CsvWriter`]'s output (without the pressure columns).
+const CSV_HEADER: &str = "time_s,reference_m,reference_velocity_m_s,position_m,velocity_m_s,\
+acceleration_m_s2,error_m,control,pd_term,integral_term,switching_term,sliding_surface,spool_m,\
+load_force_n,load_pressure_pa,measured_position_m,measured_velocity_m_s,measured_acceleration_m_s2";
+
 /// Writes one CSV row per sample.
 ///
 /// Columns: `time_s,reference_m,reference_velocity_m_s,position_m,velocity_m_s,acceleration_m_s2,
 /// error_m,control,pd_term,integral_term,switching_term,sliding_surface,spool_m,load_force_n,
 /// load_pressure_pa,measured_position_m,measured_velocity_m_s,measured_acceleration_m_s2`,
-/// then `p1_pa,p2_pa` when the first sample has chamber pressures. Numbers use Rust's shortest
-/// round-trip formatting. The first I/O error stops writing and is returned by
-/// [`CsvWriter::into_inner`].
+/// then `p1_pa,p2_pa` when the first sample has chamber pressures.
+///
+/// Numbers are the **shortest decimal that parses back to the same `f64`** (the `ryu`
+/// algorithm, bit-exact round trip with Rust's, Python's or C's parser), in plain or exponent
+/// notation (`0.02`, `-1.5e-7`, `2e20`); integral values drop ryu's `.0` (`0`, `-0`, `2000`),
+/// non-finite values are `NaN`, `inf`, `-inf`. Each row is formatted into an internal buffer
+/// and handed to `out` with one `write_all` (wrap files in a `BufWriter`). The first I/O error
+/// stops writing and is returned by [`CsvWriter::into_inner`].
 #[derive(Debug)]
 pub struct CsvWriter<W: Write> {
     out: W,
     header_done: bool,
     pressures: bool,
+    line: Vec<u8>,
     error: Option<std::io::Error>,
 }
 
@@ -125,6 +136,7 @@ impl<W: Write> CsvWriter<W> {
             out,
             header_done: false,
             pressures: false,
+            line: Vec::with_capacity(512),
             error: None,
         }
     }
@@ -138,26 +150,29 @@ impl<W: Write> CsvWriter<W> {
         Ok(self.out)
     }
 
+    /// Appends `v` (shortest round trip, see the type's docs) and `sep` to the line.
+    #[inline]
+    fn push(&mut self, v: f64, sep: u8) {
+        let mut buf = ryu::Buffer::new();
+        let text = buf.format(v).as_bytes();
+        let text = text.strip_suffix(b".0").unwrap_or(text);
+        self.line.extend_from_slice(text);
+        self.line.push(sep);
+    }
+
     fn write_row(&mut self, s: &SampleRecord) -> std::io::Result<()> {
+        self.line.clear();
         if !self.header_done {
             self.pressures = s.plant.cap_pressure_pa.is_some() && s.plant.rod_pressure_pa.is_some();
-            write!(
-                self.out,
-                "time_s,reference_m,reference_velocity_m_s,position_m,velocity_m_s,acceleration_m_s2,\
-                 error_m,control,pd_term,integral_term,switching_term,sliding_surface,spool_m,\
-                 load_force_n,load_pressure_pa,measured_position_m,measured_velocity_m_s,\
-                 measured_acceleration_m_s2"
-            )?;
+            self.line.extend_from_slice(CSV_HEADER.as_bytes());
             if self.pressures {
-                write!(self.out, ",p1_pa,p2_pa")?;
+                self.line.extend_from_slice(b",p1_pa,p2_pa");
             }
-            writeln!(self.out)?;
+            self.line.push(b'\n');
             self.header_done = true;
         }
         let c = &s.control;
-        write!(
-            self.out,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        let values = [
             s.time_s,
             s.reference.position_m,
             s.reference.velocity_m_s,
@@ -176,16 +191,19 @@ impl<W: Write> CsvWriter<W> {
             s.measured.position_m,
             s.measured.velocity_m_s,
             s.measured.acceleration_m_s2,
-        )?;
-        if self.pressures {
-            write!(
-                self.out,
-                ",{},{}",
-                s.plant.cap_pressure_pa.unwrap_or(f64::NAN),
-                s.plant.rod_pressure_pa.unwrap_or(f64::NAN)
-            )?;
+        ];
+        for v in values {
+            self.push(v, b',');
         }
-        writeln!(self.out)
+        if self.pressures {
+            self.push(s.plant.cap_pressure_pa.unwrap_or(f64::NAN), b',');
+            self.push(s.plant.rod_pressure_pa.unwrap_or(f64::NAN), b',');
+        }
+        // The last separator becomes the line end.
+        if let Some(last) = self.line.last_mut() {
+            *last = b'\n';
+        }
+        self.out.write_all(&self.line)
     }
 }
 
@@ -228,5 +246,149 @@ impl Observer for Fanout<'_, '_> {
         for o in self.rest.iter_mut() {
             o.finish();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Parses `text` back into rows of numbers.
+    fn parse(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+        let mut lines = text.lines();
+        let header = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+            .collect();
+        (header, rows)
+    }
+
+    fn columns(s: &SampleRecord) -> Vec<f64> {
+        let c = &s.control;
+        let mut v = vec![
+            s.time_s,
+            s.reference.position_m,
+            s.reference.velocity_m_s,
+            s.plant.position_m,
+            s.plant.velocity_m_s,
+            s.plant.acceleration_m_s2,
+            s.error_m(),
+            c.u,
+            c.pd_term,
+            c.integral_term,
+            c.switching_term,
+            c.s,
+            s.spool_command_m,
+            s.load_force_n,
+            s.plant.load_pressure_pa,
+            s.measured.position_m,
+            s.measured.velocity_m_s,
+            s.measured.acceleration_m_s2,
+        ];
+        if let (Some(p1), Some(p2)) = (s.plant.cap_pressure_pa, s.plant.rod_pressure_pa) {
+            v.extend([p1, p2]);
+        }
+        v
+    }
+
+    /// Bit-for-bit equality (NaN payloads aside: every NaN prints as `NaN`).
+    fn same_bits(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn csv_round_trips_every_recorded_value_bit_for_bit() {
+        for (name, model) in [
+            ("paper-dynamic", crate::scenario::PlantModelKind::Paper),
+            ("paper-static", crate::scenario::PlantModelKind::Twochamber),
+        ] {
+            let mut s = crate::builtin(name).unwrap();
+            s.plant.model = model;
+            s.duration_s = 0.05;
+            for controller in 0..s.controllers.len() {
+                let mut rec = Recorder::default();
+                let mut csv = CsvWriter::new(Vec::new());
+                crate::run_scenario(&s, controller, &mut [&mut rec, &mut csv]).unwrap();
+                let text = String::from_utf8(csv.into_inner().unwrap()).unwrap();
+                let (header, rows) = parse(&text);
+                assert_eq!(rows.len(), rec.records.len());
+                for (row, r) in rows.iter().zip(&rec.records) {
+                    let want = columns(r);
+                    assert_eq!(row.len(), header.len());
+                    assert_eq!(row.len(), want.len());
+                    for (got, want) in row.iter().zip(&want) {
+                        assert!(same_bits(*got, *want), "{got:e} vs {want:e} ({name})");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn csv_round_trips_extreme_values() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -2000.0,
+            0.1,
+            1e-7,
+            -1.5e-300,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 3.0, // subnormal
+            f64::MAX,
+            -f64::MAX,
+            1e21,
+            123_456_789_012_345_680.0,
+            f64::EPSILON,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut csv = CsvWriter::new(Vec::new());
+        let mut recs = Vec::new();
+        for (k, &x) in specials.iter().enumerate() {
+            let mut r = SampleRecord {
+                step: k as u64,
+                time_s: x,
+                reference: ReferenceSample::default(),
+                plant: PlantOutputs {
+                    cap_pressure_pa: Some(-x),
+                    rod_pressure_pa: Some(x * 0.5),
+                    ..PlantOutputs::default()
+                },
+                measured: Measured::default(),
+                control: ControlOutput::safe(vscpid_control::Fault::None),
+                spool_command_m: x,
+                load_force_n: -x,
+            };
+            r.plant.position_m = x;
+            r.reference.position_m = x / 7.0;
+            r.control.u = x * 3.0;
+            r.control.s = -x;
+            csv.on_sample(&r);
+            recs.push(r);
+        }
+        csv.finish();
+        let text = String::from_utf8(csv.into_inner().unwrap()).unwrap();
+        assert!(text.starts_with(CSV_HEADER));
+        assert!(text.lines().next().unwrap().ends_with(",p1_pa,p2_pa"));
+        let (header, rows) = parse(&text);
+        assert_eq!(header.len(), 20);
+        assert_eq!(rows.len(), recs.len());
+        for (row, r) in rows.iter().zip(&recs) {
+            for (got, want) in row.iter().zip(columns(r)) {
+                assert!(same_bits(*got, want), "{got:e} vs {want:e}");
+            }
+        }
+        // Integral values keep Display's short form; -0 keeps its sign.
+        let second = text.lines().nth(2).unwrap();
+        assert!(second.starts_with("-0,"), "{second}");
+        assert!(text.lines().nth(1).unwrap().starts_with("0,"));
     }
 }
