@@ -5,16 +5,52 @@
 //! once it is complete. A failed or interrupted write therefore never leaves a truncated file
 //! under the final name: the temporary is removed when the [`AtomicFile`] is dropped without
 //! [`AtomicFile::commit`].
+//!
+//! # What is guaranteed
+//!
+//! * **Process failure** (an error, a panic, `Ctrl-C`, `kill -9`, running out of disk space):
+//!   every final name holds either its previous complete content (or does not exist) or the new
+//!   complete content, never a prefix. This needs no `fsync`: `rename(2)` replaces the name
+//!   atomically, and data written by a process that dies is still in the kernel's page cache,
+//!   which the kernel writes back as usual. An interrupted process may leave a hidden
+//!   `.<name>.tmp-<pid>-<n>` temporary behind (`*.tmp` in `.gitignore`); the final names are
+//!   unaffected.
+//! * **Power loss or an operating-system crash** before the kernel has written the data back
+//!   (typically within 5–30 s): by default nothing is promised about the files of the last
+//!   seconds. Depending on the file system a final name may be missing, hold its previous
+//!   content, or (on file systems that order the rename before the data) be empty or short.
+//!   With [`set_durable`]`(true)` (the CLI's `--fsync`), [`AtomicFile::commit`] `fsync`s the
+//!   temporary before the rename and, on Unix, the directory after it, so a committed file
+//!   survives power loss complete under its final name. This costs one or two disk flushes
+//!   per file (27 files for `vscpid reproduce`), which waits for the disk.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 
 /// Distinguishes temporaries created by one process (several threads may write at once).
 static COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// Whether [`AtomicFile::commit`] `fsync`s (see the module docs).
+static DURABLE: AtomicBool = AtomicBool::new(false);
+
+/// Buffer size of the writer: CSVs are megabytes, so fewer, larger `write`s.
+const BUFFER_BYTES: usize = 256 * 1024;
+
+/// Makes every later [`AtomicFile::commit`] of this process durable across power loss
+/// (`fsync` of the file before, and of its directory after, the rename) or not (the default:
+/// atomic with respect to process failure only). See the module docs.
+pub fn set_durable(durable: bool) {
+    DURABLE.store(durable, Ordering::Relaxed);
+}
+
+/// Whether commits are durable, see [`set_durable`].
+pub fn durable() -> bool {
+    DURABLE.load(Ordering::Relaxed)
+}
 
 /// A file being written under a temporary name; becomes `path` on [`AtomicFile::commit`].
 #[derive(Debug)]
@@ -52,22 +88,30 @@ impl AtomicFile {
         Ok(Self {
             path: path.to_path_buf(),
             tmp_path,
-            writer: Some(BufWriter::new(file)),
+            writer: Some(BufWriter::with_capacity(BUFFER_BYTES, file)),
         })
     }
 
-    /// Flushes, syncs and renames the temporary onto the final name.
+    /// Flushes and renames the temporary onto the final name; when [`durable`], `fsync`s the
+    /// file before and its directory after the rename.
     pub fn commit(mut self) -> Result<()> {
         let writer = self.writer.take().expect("AtomicFile committed twice");
         let file = writer
             .into_inner()
             .map_err(|e| e.into_error())
             .with_context(|| format!("cannot write {}", self.path.display()))?;
-        file.sync_all()
-            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        let durable = durable();
+        if durable {
+            file.sync_all()
+                .with_context(|| format!("cannot write {}", self.path.display()))?;
+        }
         drop(file);
         fs::rename(&self.tmp_path, &self.path)
             .with_context(|| format!("cannot rename into {}", self.path.display()))?;
+        if durable {
+            sync_dir(&self.path)
+                .with_context(|| format!("cannot sync the directory of {}", self.path.display()))?;
+        }
         Ok(())
     }
 
@@ -76,6 +120,22 @@ impl AtomicFile {
             .as_mut()
             .ok_or_else(|| io::Error::other("AtomicFile already committed"))
     }
+}
+
+/// `fsync`s the directory holding `path`, which makes a rename in it durable (Unix; elsewhere
+/// a no-op).
+fn sync_dir(path: &Path) -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        File::open(dir)?.sync_all()?;
+    }
+    #[cfg(not(unix))]
+    let _ = path;
+    Ok(())
 }
 
 impl Write for AtomicFile {
@@ -171,6 +231,20 @@ mod tests {
             anyhow::bail!("boom")
         });
         assert_eq!(fs::read(&path).unwrap(), b"old");
+    }
+
+    #[test]
+    fn durable_commit_writes_the_same_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("e.txt");
+        // Other tests run in parallel and use the default: only this test turns it on, and
+        // the result must be identical either way.
+        set_durable(true);
+        let r = write_bytes(&path, b"durable");
+        set_durable(false);
+        r.unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"durable");
+        assert_eq!(entries(dir.path()), vec!["e.txt".to_string()]);
     }
 
     #[test]

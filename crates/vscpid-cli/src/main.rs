@@ -24,6 +24,12 @@ struct Cli {
     #[arg(long, short, global = true)]
     quiet: bool,
 
+    /// Flush every output file to disk (`fsync`) before it appears under its final name, so
+    /// it survives power loss. Without it, files are still never left half-written by a
+    /// failed or killed process (atomic rename), only power-loss durability is left to the OS.
+    #[arg(long, global = true)]
+    fsync: bool,
+
     /// What to do.
     #[command(subcommand)]
     command: Command,
@@ -58,6 +64,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    atomic::set_durable(cli.fsync);
     let ctx = commands::Context { quiet: cli.quiet };
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(&ctx, &args),

@@ -25,7 +25,8 @@ pub const LONG_ABOUT: &str = "Reproduce the paper: the static (paper-static) and
   control_{static|dynamic}_{model}.svg
   report.md, report.html  metric tables, Theorem 1 check, verdicts on the six claims\n
 The verdicts (holds / partly / does not hold) are computed from the metrics by the rules \
-printed in the report. Every file is written under a temporary name and renamed when complete.";
+printed in the report. Every file is written under a temporary name and renamed when complete \
+(--fsync: and flushed to disk first).";
 
 /// Arguments of `vscpid reproduce`.
 #[derive(Debug, clap::Args)]
