@@ -28,6 +28,24 @@ pub(crate) fn sat<T: Real>(x: T) -> T {
     }
 }
 
+/// Saturates `x` to `[-BIG, BIG]` when `x` is known **not to be NaN**: the same result as
+/// [`sat`] for every non-NaN `x` (`±inf` still maps to `±BIG`), without the finiteness test.
+///
+/// Use it only where NaN is impossible: a product of two finite numbers (finite or `±inf`,
+/// never NaN, since neither factor is infinite), a sum or difference of two numbers within
+/// `±BIG` (finite, within `±2·BIG`), or a finite number divided by a finite non-zero one.
+#[inline]
+pub(crate) fn clamp_big<T: Real>(x: T) -> T {
+    let b = big::<T>();
+    if x > b {
+        b
+    } else if x < -b {
+        -b
+    } else {
+        x
+    }
+}
+
 /// Saturating product.
 #[inline]
 pub(crate) fn mul<T: Real>(a: T, b: T) -> T {

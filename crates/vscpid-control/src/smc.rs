@@ -17,8 +17,7 @@
 //! Output breakdown: `equivalent_term = u_eq`, `switching_term = u_r`, `s`.
 
 use crate::error::{non_negative, positive, ConfigError};
-use crate::num::{add, dt_ok, errors, mul, sat};
-use crate::surface::sliding_surface;
+use crate::num::{clamp_big as cb, dt_ok};
 use crate::{ControlLaw, ControlOutput, Fault, OutputLimits, Real, Switching, TrackingSignals};
 
 /// The coefficients of the nominal model (3) for one direction of motion.
@@ -152,22 +151,16 @@ pub struct Smc<T> {
     direction: SmcDirection,
 }
 
-/// `u_eq` of eq. (7) for one model set.
-fn equivalent<T: Real>(g: &SmcGains<T>, r: &Rho<T>, sig: &TrackingSignals<T>, e2: T, e3: T) -> T {
-    let num = add(
-        add(
-            add(sat(sig.reference_jerk), -mul(g.lambda1, e2)),
-            -mul(g.lambda2, e3),
-        ),
-        add(
-            add(
-                mul(r.rho1, sat(sig.position)),
-                mul(r.rho2, sat(sig.velocity)),
-            ),
-            mul(r.rho3, sat(sig.acceleration)),
-        ),
-    );
-    sat(num / r.rho4)
+/// `u_eq` of eq. (7) for one model set, from the direction-independent part
+/// `shared = x3d' - λ1*e2 - λ2*e3` and the saturated states `x`.
+///
+/// Every operand is finite and within `±BIG`, so no step can produce NaN and [`cb`] (saturation
+/// without the NaN test) gives exactly what the crate's saturating `add`/`mul`/`sat` give.
+#[inline]
+fn equivalent<T: Real>(r: &Rho<T>, shared: T, x: [T; 3]) -> T {
+    let model = cb(cb(cb(r.rho1 * x[0]) + cb(r.rho2 * x[1])) + cb(r.rho3 * x[2]));
+    // `rho4` is finite and > 0 (validated): a finite quotient or ±inf, never NaN.
+    cb(cb(shared + model) / r.rho4)
 }
 
 impl<T: Real> Smc<T> {
@@ -202,16 +195,36 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
         }
         let cfg = self.config;
         let g = cfg.gains;
-        let (e1, e2, e3) = errors(signals);
-        let s = sliding_surface(g.lambda1, g.lambda2, e1, e2, e3);
-        let switching_term = -mul(g.h, cfg.switching.eval(s));
-        let mut equivalent_term = equivalent(&g, &cfg.model.extension, signals, e2, e3);
-        self.direction = SmcDirection::Extension;
-        if add(equivalent_term, switching_term) < T::ZERO {
-            equivalent_term = equivalent(&g, &cfg.model.retraction, signals, e2, e3);
-            self.direction = SmcDirection::Retraction;
-        }
-        let v = add(equivalent_term, switching_term);
+        // The inputs are finite (checked above). Differences and products of finite numbers
+        // are finite or ±inf, sums of two numbers within ±BIG are finite: no operation below
+        // can produce NaN, so saturation needs no finiteness test (`cb`), and the results are
+        // bit for bit those of the crate's saturating `sat`/`add`/`mul` (see `num`).
+        let e1 = cb(signals.e1());
+        let e2 = cb(signals.e2());
+        let e3 = cb(signals.e3());
+        let l1e2 = cb(g.lambda1 * e2);
+        let l2e3 = cb(g.lambda2 * e3);
+        // s = λ1*e1 + λ2*e2 + e3, eq. (5), as `sliding_surface`.
+        let s = cb(cb(cb(g.lambda1 * e1) + cb(g.lambda2 * e2)) + e3);
+        let switching_term = -cb(g.h * cfg.switching.eval(s));
+        // The part of the equivalent control shared by both model sets: computed once.
+        let shared = cb(cb(cb(signals.reference_jerk) - l1e2) - l2e3);
+        let x = [
+            cb(signals.position),
+            cb(signals.velocity),
+            cb(signals.acceleration),
+        ];
+        // Both directions are evaluated (independent, so their divisions overlap) and one is
+        // selected: the same choice as evaluating retraction only when the tentative u < 0.
+        let extension = equivalent(&cfg.model.extension, shared, x);
+        let retraction = equivalent(&cfg.model.retraction, shared, x);
+        let (equivalent_term, direction) = if extension + switching_term < T::ZERO {
+            (retraction, SmcDirection::Retraction)
+        } else {
+            (extension, SmcDirection::Extension)
+        };
+        self.direction = direction;
+        let v = cb(equivalent_term + switching_term);
         ControlOutput {
             u: cfg.limits.clamp(v),
             pd_term: T::ZERO,
@@ -313,6 +326,140 @@ mod tests {
             (-5.0, 1.0, -4.0)
         );
         assert_eq!(c.last_direction(), SmcDirection::Retraction);
+    }
+
+    /// The update as written before the shared part and the NaN-free saturation
+    /// (`sat`/`add`/`mul` everywhere, retraction recomputed only when needed).
+    fn reference_update(
+        c: &SmcConfig<f64>,
+        sig: &TrackingSignals<f64>,
+    ) -> (ControlOutput<f64>, SmcDirection) {
+        use crate::num::{add, errors, mul, sat};
+        use crate::surface::sliding_surface;
+        let eq = |r: &Rho<f64>, e2: f64, e3: f64| {
+            let g = c.gains;
+            let num = add(
+                add(
+                    add(sat(sig.reference_jerk), -mul(g.lambda1, e2)),
+                    -mul(g.lambda2, e3),
+                ),
+                add(
+                    add(
+                        mul(r.rho1, sat(sig.position)),
+                        mul(r.rho2, sat(sig.velocity)),
+                    ),
+                    mul(r.rho3, sat(sig.acceleration)),
+                ),
+            );
+            sat(num / r.rho4)
+        };
+        let g = c.gains;
+        let (e1, e2, e3) = errors(sig);
+        let s = sliding_surface(g.lambda1, g.lambda2, e1, e2, e3);
+        let sw = -mul(g.h, c.switching.eval(s));
+        let mut eqt = eq(&c.model.extension, e2, e3);
+        let mut dir = SmcDirection::Extension;
+        if add(eqt, sw) < 0.0 {
+            eqt = eq(&c.model.retraction, e2, e3);
+            dir = SmcDirection::Retraction;
+        }
+        let v = add(eqt, sw);
+        let out = ControlOutput {
+            u: c.limits.clamp(v),
+            pd_term: 0.0,
+            integral_term: 0.0,
+            switching_term: sw,
+            equivalent_term: eqt,
+            s,
+            saturated: c.limits.is_saturating(v),
+            fault: Fault::None,
+        };
+        (out, dir)
+    }
+
+    #[test]
+    fn same_bits_as_the_reference_update_for_any_finite_input() {
+        // xorshift64*: deterministic, no dependency.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            state ^= state >> 12;
+            state ^= state << 25;
+            state ^= state >> 27;
+            state.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        };
+        let mut value = |k: u64| -> f64 {
+            let r = next();
+            match k % 4 {
+                // any finite f64 (huge, tiny, subnormal)
+                0 => {
+                    let x = f64::from_bits(r);
+                    if x.is_finite() {
+                        x
+                    } else {
+                        f64::MAX
+                    }
+                }
+                1 => (r >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0,
+                2 => ((r >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e6,
+                _ => [0.0, -0.0, f64::MAX, -f64::MAX, f64::MIN_POSITIVE][(r % 5) as usize],
+            }
+        };
+        let pos = |x: f64| if x.abs() > 0.0 { x.abs() } else { 1.0 };
+        for case in 0..20_000u64 {
+            let k = case / 7;
+            let p: [f64; 12] = core::array::from_fn(|i| value(k + i as u64));
+            let rho = |a: f64, b: f64, cc: f64, d: f64| Rho {
+                rho1: a.abs(),
+                rho2: b.abs(),
+                rho3: cc.abs(),
+                rho4: pos(d),
+            };
+            let sw = match case % 4 {
+                0 => Switching::Sign,
+                1 => Switching::Tanh { width: pos(p[11]) },
+                2 => Switching::Saturation {
+                    boundary_layer: pos(p[11]),
+                },
+                _ => Switching::Smooth { delta: pos(p[11]) },
+            };
+            let (lo, hi) = if case % 3 == 0 {
+                (-f64::MAX, f64::MAX)
+            } else {
+                (-10.0, 20.0)
+            };
+            let cfg = SmcConfig::try_new(
+                SmcGains {
+                    lambda1: pos(p[0]),
+                    lambda2: pos(p[1]),
+                    h: p[2].abs(),
+                },
+                NominalModel {
+                    extension: rho(p[3], p[4], p[5], p[6]),
+                    retraction: rho(p[7], p[8], p[9], p[10]),
+                },
+                sw,
+                OutputLimits::try_new(lo, hi).unwrap(),
+            )
+            .unwrap();
+            let sig = TrackingSignals {
+                reference_position: value(case),
+                reference_velocity: value(case + 1),
+                reference_acceleration: value(case + 2),
+                reference_jerk: value(case + 3),
+                position: value(case + 1),
+                velocity: value(case + 2),
+                acceleration: value(case + 3),
+            };
+            let (want, dir) = reference_update(&cfg, &sig);
+            let mut law = Smc::new(cfg);
+            let got = law.update(&sig, 1e-3);
+            let bits = |o: &ControlOutput<f64>| {
+                [o.u, o.switching_term, o.equivalent_term, o.s].map(f64::to_bits)
+            };
+            assert_eq!(bits(&got), bits(&want), "{cfg:?} {sig:?}");
+            assert_eq!((got.saturated, got.fault), (want.saturated, want.fault));
+            assert_eq!(law.last_direction(), dir);
+        }
     }
 
     #[test]
