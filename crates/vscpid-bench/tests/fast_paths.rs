@@ -102,3 +102,218 @@ fn pid_cached_dt_factors_equal_recomputed_ones() {
         assert_eq!(a, b, "sample {k}");
     }
 }
+
+/// The two-chamber right-hand side as first written: everything recomputed from the spec at
+/// every call, `hypot` in the orifice.
+fn two_chamber_reference(
+    model: &vscpid_plant::TwoChamberModel,
+    x: &[f64; 6],
+    input: &PlantInput,
+) -> ([f64; 6], [f64; 6]) {
+    use vscpid_plant::ValveDynamics;
+    let s = model.params().spec();
+    let (y, v, p1, p2) = (x[0], x[1], x[2], x[3]);
+    let limit = |u: f64| {
+        if s.spool_saturation {
+            u.clamp(-s.spool_stroke_m, s.spool_stroke_m)
+        } else {
+            u
+        }
+    };
+    let command = limit(input.spool_command_m);
+    let (dxv, dxv_dot) = match s.valve_dynamics {
+        ValveDynamics::None => (0.0, 0.0),
+        ValveDynamics::FirstOrder { time_constant_s } => ((command - x[4]) / time_constant_s, 0.0),
+        ValveDynamics::SecondOrder {
+            natural_frequency_rad_s: w,
+            damping_ratio: z,
+        } => {
+            let accel = w * w * (command - x[4]) - 2.0 * z * w * x[5];
+            let xmax = s.spool_stroke_m;
+            if s.spool_saturation && x[4] >= xmax && x[5] > 0.0 {
+                (0.0, -w * x[5] + accel.min(0.0))
+            } else if s.spool_saturation && x[4] <= -xmax && x[5] < 0.0 {
+                (0.0, -w * x[5] + accel.max(0.0))
+            } else {
+                (x[5], accel)
+            }
+        }
+    };
+    let xv = match s.valve_dynamics {
+        ValveDynamics::None => limit(input.spool_command_m),
+        _ => limit(x[4]),
+    };
+    let sq = |dp: f64| {
+        let k = (2.0 / s.oil_density_kg_per_m3).sqrt();
+        let pl = s.laminar_pressure_pa;
+        if pl > 0.0 {
+            let r = pl.hypot(dp);
+            if r == 0.0 {
+                0.0
+            } else {
+                k * dp / r.sqrt()
+            }
+        } else {
+            k * dp.signum() * dp.abs().sqrt()
+        }
+    };
+    let k = s.discharge_coefficient * s.area_gradient_m * xv;
+    let (ps, pt) = (s.supply_pressure_pa, s.tank_pressure_pa);
+    let (q1, q2) = if xv >= 0.0 {
+        (k * sq(ps - p1), k * sq(p2 - pt))
+    } else {
+        (k * sq(p1 - pt), k * sq(ps - p2))
+    };
+    let qli = s.internal_leakage_m3_per_s_pa * (p1 - p2);
+    let qle1 = s.external_leakage_m3_per_s_pa * p1;
+    let qle2 = s.external_leakage_m3_per_s_pa * p2;
+    let yv = if s.variable_volumes {
+        y
+    } else {
+        s.volume_freeze_position_m
+    };
+    let dead1 = s.cap_volume_m3 - s.cap_area_m2 * s.stroke_m / 2.0;
+    let dead2 = s.rod_side_volume_m3 - s.rod_side_area_m2 * s.stroke_m / 2.0;
+    let v1 = (s.cap_volume_m3 + s.cap_area_m2 * yv).max(0.5 * dead1);
+    let v2 = (s.rod_side_volume_m3 - s.rod_side_area_m2 * yv).max(0.5 * dead2);
+    let (a1, a2, be) = (s.cap_area_m2, s.rod_side_area_m2, s.bulk_modulus_pa);
+    let in1 = [q1, a1 * v, qli, qle1];
+    let in2 = [q2, a2 * v, qli, qle2];
+    let dp1 = be / v1 * (q1 - a1 * v - qli - qle1);
+    let dp2 = be / v2 * (-q2 + a2 * v + qli - qle2);
+    let floor = |p: f64, dp: f64| {
+        if s.pressure_floor && dp < 0.0 {
+            let z = ((p - s.pressure_floor_pa) / 1.0e4).clamp(0.0, 1.0);
+            dp * (z * z * (3.0 - 2.0 * z))
+        } else {
+            dp
+        }
+    };
+    let stribeck = (v / s.stribeck_velocity_m_s).powi(2);
+    let level =
+        s.coulomb_friction_n + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+    let friction =
+        s.viscous_damping_n_s_per_m * v + level * (v / s.friction_smoothing_velocity_m_s).tanh();
+    let half = s.stroke_m / 2.0;
+    let (ks, cs) = (s.end_stop_stiffness_n_per_m, s.end_stop_damping_n_s_per_m);
+    let stop = if !s.end_stops {
+        0.0
+    } else if y > half {
+        -(ks * (y - half) + cs * v).max(0.0)
+    } else if y < -half {
+        (ks * (-half - y) - cs * v).max(0.0)
+    } else {
+        0.0
+    };
+    let force = p1 * a1 - p2 * a2 - friction - s.stiffness_n_per_m * y - input.load_force_n + stop;
+    let dx = [
+        v,
+        force / s.mass_kg,
+        floor(p1, dp1),
+        floor(p2, dp2),
+        dxv,
+        dxv_dot,
+    ];
+    // The scale of each component: the sum of the magnitudes of its terms (the orifice's
+    // rounding is relative to the flows, not to their difference).
+    let sum = |t: &[f64]| t.iter().map(|a| a.abs()).sum::<f64>();
+    let scale = [
+        v.abs(),
+        dx[1].abs(),
+        be / v1 * sum(&in1),
+        be / v2 * sum(&in2),
+        dxv.abs(),
+        dxv_dot.abs(),
+    ];
+    (dx, scale)
+}
+
+fn check_two_chamber(model: &vscpid_plant::TwoChamberModel) -> f64 {
+    let s = *model.params().spec();
+    let mut rng = Rng(0x0123_4567_89ab_cdef);
+    let mut worst = 0.0f64;
+    for i in 0..20_000 {
+        let ps = s.supply_pressure_pa;
+        let x = [
+            0.1 * rng.next(),
+            0.5 * rng.next(),
+            ps * (0.5 + 0.6 * rng.next()),
+            ps * (0.5 + 0.6 * rng.next()),
+            if i % 7 == 0 { 0.0 } else { 2.5e-3 * rng.next() },
+            0.5 * rng.next(),
+        ];
+        let input = PlantInput {
+            spool_command_m: if i % 10 == 0 {
+                0.0
+            } else {
+                2.5e-3 * rng.next()
+            },
+            load_force_n: 5.0e3 * rng.next(),
+            load_force_rate_n_per_s: 1.0e6 * rng.next(),
+        };
+        let mut dx = [0.0; 6];
+        model.derivatives(0.0, &x, &input, &mut dx);
+        let (r, scale) = two_chamber_reference(model, &x, &input);
+        for j in 0..6 {
+            if j == 2 || j == 3 {
+                // Only the orifice's `sqrt(p_lam² + Δp²)` differs from `hypot`.
+                let rel = if scale[j] == 0.0 {
+                    (dx[j] - r[j]).abs()
+                } else {
+                    (dx[j] - r[j]).abs() / scale[j]
+                };
+                worst = worst.max(rel);
+                assert!(
+                    rel <= 1e-12,
+                    "component {j} at x = {x:?}, input = {input:?}: {} vs {}",
+                    dx[j],
+                    r[j]
+                );
+            } else {
+                assert_eq!(
+                    dx[j].to_bits(),
+                    r[j].to_bits(),
+                    "component {j} at x = {x:?}, input = {input:?}: {} vs {}",
+                    dx[j],
+                    r[j]
+                );
+            }
+        }
+    }
+    worst
+}
+
+/// The two-chamber model's precomputed constants and `sqrt(p_lam² + Δp²)` orifice: every
+/// component but the pressure rates is bit-identical to the straightforward form, the pressure
+/// rates agree to 1e-12 relative to the size of their terms (observed: a few 1e-16), over
+/// random states in and beyond the stroke, both spool signs, every valve-dynamics kind.
+#[test]
+fn two_chamber_derivatives_match_the_reference_form() {
+    use vscpid_plant::{TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics};
+    let model =
+        |spec: TwoChamberSpec| TwoChamberModel::new(TwoChamberParams::try_new(spec).unwrap());
+    let mut worst = check_two_chamber(&vscpid_bench::two_chamber_model());
+    for spec in [
+        TwoChamberSpec::paper_defaults(),
+        TwoChamberSpec::all_effects_off(),
+        TwoChamberSpec {
+            valve_dynamics: ValveDynamics::FirstOrder {
+                time_constant_s: 2.0e-3,
+            },
+            external_leakage_m3_per_s_pa: 1.0e-13,
+            tank_pressure_pa: 3.0e5,
+            pressure_floor_pa: 1.0e5,
+            spool_saturation: false,
+            ..TwoChamberSpec::paper_defaults()
+        },
+        TwoChamberSpec {
+            laminar_pressure_pa: 2.0e4,
+            variable_volumes: false,
+            volume_freeze_position_m: 0.03,
+            ..TwoChamberSpec::paper_defaults()
+        },
+    ] {
+        worst = worst.max(check_two_chamber(&model(spec)));
+    }
+    assert!(worst < 1e-14, "{worst}");
+}

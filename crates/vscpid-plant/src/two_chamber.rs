@@ -7,7 +7,7 @@
 //! effect beyond the paper's model can be switched off ([`TwoChamberSpec::all_effects_off`]).
 
 use crate::error::{finite, non_negative, positive, unit_interval, ParamError};
-use crate::orifice::signed_root;
+use crate::orifice::signed_root_with;
 use crate::plant::{Plant, PlantInput, PlantOutputs};
 use crate::scaling::ParameterScaling;
 
@@ -378,9 +378,39 @@ impl TwoChamberParams {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoChamberModel {
     params: TwoChamberParams,
+    /// State-independent constants, computed once by [`TwoChamberModel::new`].
+    c: Constants,
+}
+
+/// The state-independent factors of [`Plant::derivatives`], computed once with the same
+/// expressions as the straightforward form, so every product below has the same bits as before
+/// (`crates/vscpid-bench/tests/fast_paths.rs` checks the derivatives against the straightforward
+/// form; the only non-bit-equal change is the orifice's `sqrt(p_lam² + Δp²)`, see
+/// `orifice::signed_root_with`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Constants {
+    /// `MIN_VOLUME_FRACTION_OF_DEAD` × the cap-side / rod-side dead volume (m³).
+    min_v1: f64,
+    min_v2: f64,
+    /// `Cd w` (m).
+    cdw: f64,
+    /// `sqrt(2/ρ)`.
+    orifice_k: f64,
+    /// `p_lam²` (Pa²).
+    laminar_sq: f64,
+    /// `Fs - Fc` (N).
+    stribeck_rise_n: f64,
+    /// `ω²` and `2 ζ ω` of second-order spool dynamics (0 otherwise).
+    w_sq: f64,
+    two_zeta_w: f64,
+    /// `L/2` (m).
+    half_stroke_m: f64,
+    /// `A2/A1`.
+    area_ratio: f64,
 }
 
 /// Smoothstep on `[0, 1]`.
+#[inline]
 fn smoothstep(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * (3.0 - 2.0 * s)
@@ -389,7 +419,27 @@ fn smoothstep(s: f64) -> f64 {
 impl TwoChamberModel {
     /// A model with validated parameters.
     pub fn new(params: TwoChamberParams) -> Self {
-        Self { params }
+        let s = &params.spec;
+        let (w_sq, two_zeta_w) = match s.valve_dynamics {
+            ValveDynamics::SecondOrder {
+                natural_frequency_rad_s: w,
+                damping_ratio: z,
+            } => (w * w, 2.0 * z * w),
+            _ => (0.0, 0.0),
+        };
+        let c = Constants {
+            min_v1: MIN_VOLUME_FRACTION_OF_DEAD * params.cap_dead_volume_m3(),
+            min_v2: MIN_VOLUME_FRACTION_OF_DEAD * params.rod_side_dead_volume_m3(),
+            cdw: s.discharge_coefficient * s.area_gradient_m,
+            orifice_k: (2.0 / s.oil_density_kg_per_m3).sqrt(),
+            laminar_sq: s.laminar_pressure_pa * s.laminar_pressure_pa,
+            stribeck_rise_n: s.static_friction_n - s.coulomb_friction_n,
+            w_sq,
+            two_zeta_w,
+            half_stroke_m: s.stroke_m / 2.0,
+            area_ratio: params.area_ratio(),
+        };
+        Self { params, c }
     }
 
     /// Its parameters.
@@ -399,6 +449,7 @@ impl TwoChamberModel {
 
     /// Chamber volumes `(V1, V2)` (m³) used at position `position_m`: `V1 + A1 y` and
     /// `V2 - A2 y` (or frozen), each floored at [`MIN_VOLUME_FRACTION_OF_DEAD`] × dead volume.
+    #[inline]
     pub fn chamber_volumes_m3(&self, position_m: f64) -> (f64, f64) {
         let s = &self.params.spec;
         let y = if s.variable_volumes {
@@ -408,13 +459,12 @@ impl TwoChamberModel {
         };
         let v1 = s.cap_volume_m3 + s.cap_area_m2 * y;
         let v2 = s.rod_side_volume_m3 - s.rod_side_area_m2 * y;
-        let min1 = MIN_VOLUME_FRACTION_OF_DEAD * self.params.cap_dead_volume_m3();
-        let min2 = MIN_VOLUME_FRACTION_OF_DEAD * self.params.rod_side_dead_volume_m3();
         // `max` also maps a NaN volume (NaN position) to the floor.
-        (v1.max(min1), v2.max(min2))
+        (v1.max(self.c.min_v1), v2.max(self.c.min_v2))
     }
 
     /// The command after the spool saturation (if on).
+    #[inline]
     fn limit(&self, spool_m: f64) -> f64 {
         let s = &self.params.spec;
         if s.spool_saturation {
@@ -425,6 +475,7 @@ impl TwoChamberModel {
     }
 
     /// The spool displacement acting on the ports at state `x` under `input` (m).
+    #[inline]
     pub fn spool_position_m(&self, x: &[f64; 6], input: &PlantInput) -> f64 {
         match self.params.spec.valve_dynamics {
             ValveDynamics::None => self.limit(input.spool_command_m),
@@ -434,47 +485,44 @@ impl TwoChamberModel {
 
     /// Valve flows `(Q1 into chamber 1, Q2 out of chamber 2)` (m³/s) at spool `xv` (m) and
     /// chamber pressures `p1`, `p2` (Pa), critically centred 4/3 valve.
+    #[inline]
     pub fn valve_flows_m3_s(&self, xv: f64, p1: f64, p2: f64) -> (f64, f64) {
         let s = &self.params.spec;
-        let (ps, pt, pl, rho) = (
+        let (ps, pt, pl) = (
             s.supply_pressure_pa,
             s.tank_pressure_pa,
             s.laminar_pressure_pa,
-            s.oil_density_kg_per_m3,
         );
-        let k = s.discharge_coefficient * s.area_gradient_m * xv;
+        let (pl2, ko) = (self.c.laminar_sq, self.c.orifice_k);
+        let sq = |dp: f64| signed_root_with(dp, pl, pl2, ko);
+        let k = self.c.cdw * xv;
         if xv >= 0.0 {
-            (
-                k * signed_root(ps - p1, pl, rho),
-                k * signed_root(p2 - pt, pl, rho),
-            )
+            (k * sq(ps - p1), k * sq(p2 - pt))
         } else {
-            (
-                k * signed_root(p1 - pt, pl, rho),
-                k * signed_root(ps - p2, pl, rho),
-            )
+            (k * sq(p1 - pt), k * sq(ps - p2))
         }
     }
 
     /// Friction force (N) opposing velocity `v`: viscous `B v` plus the smooth Stribeck +
     /// Coulomb curve `(Fc + (Fs - Fc) exp(-(v/vs)²)) tanh(v/v_eps)`.
+    #[inline]
     pub fn friction_force_n(&self, velocity_m_s: f64) -> f64 {
         let s = &self.params.spec;
         let v = velocity_m_s;
         let stribeck = (v / s.stribeck_velocity_m_s).powi(2);
-        let level =
-            s.coulomb_friction_n + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+        let level = s.coulomb_friction_n + self.c.stribeck_rise_n * (-stribeck).exp();
         s.viscous_damping_n_s_per_m * v + level * (v / s.friction_smoothing_velocity_m_s).tanh()
     }
 
     /// End-stop force (N) at `(y, y')`: a spring-damper beyond `±L/2` that only pushes back.
+    #[inline]
     pub fn end_stop_force_n(&self, position_m: f64, velocity_m_s: f64) -> f64 {
         let s = &self.params.spec;
         if !s.end_stops {
             return 0.0;
         }
         let (k, c) = (s.end_stop_stiffness_n_per_m, s.end_stop_damping_n_s_per_m);
-        let half = s.stroke_m / 2.0;
+        let half = self.c.half_stroke_m;
         if position_m > half {
             -(k * (position_m - half) + c * velocity_m_s).max(0.0)
         } else if position_m < -half {
@@ -485,6 +533,7 @@ impl TwoChamberModel {
     }
 
     /// Piston acceleration (m/s²) at state `x` under `input`.
+    #[inline]
     pub fn acceleration_m_s2(&self, x: &[f64; 6], input: &PlantInput) -> f64 {
         let s = &self.params.spec;
         let (y, v, p1, p2) = (x[0], x[1], x[2], x[3]);
@@ -529,6 +578,7 @@ impl TwoChamberModel {
 
     /// The floor on a chamber pressure's derivative: a falling pressure is faded to zero over
     /// [`PRESSURE_FLOOR_BAND_PA`] above the floor; rising pressures are never changed.
+    #[inline]
     fn floor_rate(&self, p: f64, dp: f64) -> f64 {
         let s = &self.params.spec;
         if s.pressure_floor && dp < 0.0 {
@@ -539,8 +589,9 @@ impl TwoChamberModel {
     }
 
     /// Load pressure of eq. (1) for spool `xv`: `p1 - n p2` (`xv >= 0`), `p2 - p1/n` (`xv < 0`).
+    #[inline]
     pub fn load_pressure_pa(&self, xv: f64, p1: f64, p2: f64) -> f64 {
-        let n = self.params.area_ratio();
+        let n = self.c.area_ratio;
         if xv >= 0.0 {
             p1 - n * p2
         } else {
@@ -572,6 +623,7 @@ impl Plant<6> for TwoChamberModel {
         [position_m, 0.0, p1, p2, 0.0, 0.0]
     }
 
+    #[inline]
     fn derivatives(&self, _t_s: f64, x: &[f64; 6], input: &PlantInput, dx: &mut [f64; 6]) {
         let s = &self.params.spec;
         let (y, v, p1, p2) = (x[0], x[1], x[2], x[3]);
@@ -585,9 +637,9 @@ impl Plant<6> for TwoChamberModel {
             }
             ValveDynamics::SecondOrder {
                 natural_frequency_rad_s: w,
-                damping_ratio: z,
+                ..
             } => {
-                let accel = w * w * (command - x[4]) - 2.0 * z * w * x[5];
+                let accel = self.c.w_sq * (command - x[4]) - self.c.two_zeta_w * x[5];
                 let xmax = s.spool_stroke_m;
                 let pinned_up = s.spool_saturation && x[4] >= xmax && x[5] > 0.0;
                 let pinned_down = s.spool_saturation && x[4] <= -xmax && x[5] < 0.0;
@@ -623,6 +675,7 @@ impl Plant<6> for TwoChamberModel {
     }
 
     /// Chamber pressures are states; `pL` is eq. (1) for the actual spool position.
+    #[inline]
     fn outputs(&self, x: &[f64; 6], input: &PlantInput) -> PlantOutputs {
         let xv = self.spool_position_m(x, input);
         PlantOutputs {
