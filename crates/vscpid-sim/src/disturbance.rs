@@ -154,6 +154,39 @@ enum Term {
 pub struct Disturbance {
     terms: Vec<Term>,
     needs_motion: bool,
+    /// The common cases, evaluated inline without the loop over `terms`.
+    shape: Shape,
+}
+
+/// What [`Disturbance::evaluate`] does: the evaluation runs at every RK4 stage, and nearly every
+/// scenario has no load or a single load step, so those two are evaluated inline; anything else
+/// goes through the general loop (out of line). All three give the same bits as the loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+enum Shape {
+    /// No terms: `(0, 0)`.
+    #[default]
+    Zero,
+    /// Exactly one `Term::Step`.
+    Step {
+        time_s: f64,
+        force_n: f64,
+        ramp_s: f64,
+    },
+    /// Anything else.
+    General,
+}
+
+/// Adds a load step's `(FL, FL')` at `t` to `(f, df)`.
+#[inline(always)]
+fn add_step(t: f64, time_s: f64, force_n: f64, ramp_s: f64, f: &mut f64, df: &mut f64) {
+    if t >= time_s {
+        if ramp_s > 0.0 && t < time_s + ramp_s {
+            *f += force_n * (t - time_s) / ramp_s;
+            *df += force_n / ramp_s;
+        } else {
+            *f += force_n;
+        }
+    }
 }
 
 /// A friction change the runner applies to the plant's parameters.
@@ -249,9 +282,23 @@ impl Disturbance {
                 }
             }
         }
+        let shape = match terms.as_slice() {
+            [] => Shape::Zero,
+            [Term::Step {
+                time_s,
+                force_n,
+                ramp_s,
+            }] => Shape::Step {
+                time_s: *time_s,
+                force_n: *force_n,
+                ramp_s: *ramp_s,
+            },
+            _ => Shape::General,
+        };
         Self {
             terms,
             needs_motion,
+            shape,
         }
     }
 
@@ -277,7 +324,27 @@ impl Disturbance {
     }
 
     /// `(FL, FL')` in N and N/s at `ctx`.
+    #[inline]
     pub fn evaluate(&self, ctx: &LoadContext) -> (f64, f64) {
+        match self.shape {
+            Shape::Zero => (0.0, 0.0),
+            Shape::Step {
+                time_s,
+                force_n,
+                ramp_s,
+            } => {
+                // The same operations as the general loop, starting from the same `+0.0`.
+                let (mut f, mut df) = (0.0, 0.0);
+                add_step(ctx.time_s, time_s, force_n, ramp_s, &mut f, &mut df);
+                (f, df)
+            }
+            Shape::General => self.evaluate_general(ctx),
+        }
+    }
+
+    /// The general sum over every term.
+    #[inline(never)]
+    fn evaluate_general(&self, ctx: &LoadContext) -> (f64, f64) {
         let t = ctx.time_s;
         let (mut f, mut df) = (0.0, 0.0);
         for term in &self.terms {
@@ -286,16 +353,7 @@ impl Disturbance {
                     time_s,
                     force_n,
                     ramp_s,
-                } => {
-                    if t >= *time_s {
-                        if *ramp_s > 0.0 && t < time_s + ramp_s {
-                            f += force_n * (t - time_s) / ramp_s;
-                            df += force_n / ramp_s;
-                        } else {
-                            f += force_n;
-                        }
-                    }
-                }
+                } => add_step(t, *time_s, *force_n, *ramp_s, &mut f, &mut df),
                 Term::Ramp {
                     start_s,
                     end_s,
@@ -363,6 +421,53 @@ mod tests {
             time_s: t,
             ..LoadContext::default()
         }
+    }
+
+    /// The inline shapes (no load, one load step) give the same bits as the general loop,
+    /// at, around and between the step's corners, for both signs and an ideal step.
+    #[test]
+    fn fast_shapes_equal_the_general_loop_bit_for_bit() {
+        let none = Disturbance::from_specs(&[], true);
+        assert_eq!(none.shape, Shape::Zero);
+        assert_eq!(none.evaluate(&at(0.3)), none.evaluate_general(&at(0.3)));
+        for (force_n, ramp_s) in [(2000.0, 1e-3), (-1234.5, 1e-3), (700.0, 0.0), (0.0, 0.1)] {
+            let d = Disturbance::from_specs(
+                &[DisturbanceSpec::LoadStep {
+                    time_s: 1.0,
+                    force_n,
+                    ramp_s,
+                }],
+                true,
+            );
+            assert!(matches!(d.shape, Shape::Step { .. }));
+            for k in 0..=40_000 {
+                let t = 0.99 + k as f64 * 0.5e-6;
+                let (f, df) = d.evaluate(&at(t));
+                let (g, dg) = d.evaluate_general(&at(t));
+                assert_eq!(
+                    (f.to_bits(), df.to_bits()),
+                    (g.to_bits(), dg.to_bits()),
+                    "t = {t}"
+                );
+            }
+        }
+        let two = Disturbance::from_specs(
+            &[
+                DisturbanceSpec::LoadStep {
+                    time_s: 1.0,
+                    force_n: 1.0,
+                    ramp_s: 0.0,
+                },
+                DisturbanceSpec::LoadStep {
+                    time_s: 2.0,
+                    force_n: 1.0,
+                    ramp_s: 0.0,
+                },
+            ],
+            true,
+        );
+        assert_eq!(two.shape, Shape::General);
+        assert_eq!(two.evaluate(&at(2.5)), (2.0, 0.0));
     }
 
     #[test]
