@@ -20,8 +20,11 @@ What it does, in one invocation:
    Linux, else best wall time) and compared with the SciPy loop's time on the same clock
    (process CPU time, or wall); also, more conservatively, as the best wall time of the whole
    `vscpid run` process (start-up, scenario parsing, CSVs, plots and report included).
-   `--accuracy-sweep` reruns SciPy at looser tolerances and reports the ratio at the loosest
-   one that is still as accurate as vscpid (equal accuracy).
+5. equal accuracy (unless `--no-equal`): SciPy at `--equal-rtol` (default 1e-3, solve_ivp's
+   default) and vscpid at 1, 2, 3, ... 16 RK4 substeps are BOTH compared with the tight
+   SciPy run of step 1 as the reference; vscpid gets the fewest substeps whose max |dy| is no
+   larger than SciPy's; prints both max |dy|, both times (same clock) and the ratio.
+   `--accuracy-sweep` also reruns SciPy at rtol 1e-2..1e-8 against the same reference.
 
 The SciPy side is slow (about a millisecond of Python per 100 us sample); `--duration` shortens
 BOTH sides equally (default: the full 2 s dynamic experiment).
@@ -258,6 +261,63 @@ def read_positions(out_dir):
     ), files[0]
 
 
+def vscpid_at(exe, tmp, args, substeps):
+    """Runs vscpid with `substeps` RK4 substeps: (positions, in-process time (s), clock)."""
+    scen = os.path.join(tmp, f"scenario-x{substeps}.toml")
+    with open(scen, "w") as fh:
+        fh.write(scenario_toml(args.duration, args.rate, substeps))
+    out_dir = os.path.join(tmp, f"out-x{substeps}")
+    subprocess.check_call([exe, "run", scen, "--out", out_dir, "-q"], stdout=subprocess.DEVNULL)
+    _, y, _ = read_positions(out_dir)
+    res = subprocess.run(
+        [exe, "bench", "--scenario", scen, "--repeats", str(args.repeats), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    rec = json.loads(res.stdout.strip().splitlines()[-1])
+    return y, float(rec["best_run_s"]), rec.get("clock", "wall time")
+
+
+def equal_accuracy(exe, tmp, args, atol, y_ref):
+    """Equal accuracy, stated: both sides are compared with the SAME tight-tolerance SciPy
+    reference `y_ref`. SciPy runs at `--equal-rtol` (default 1e-3, solve_ivp's default); vscpid
+    gets the fewest RK4 substeps (1..16) whose max |dy| against the reference is no larger than
+    SciPy's. Prints both errors, both times (same clock) and the ratio."""
+    rtol = args.equal_rtol
+    t0, c0 = time.perf_counter(), time.process_time()
+    y_sp, nfev = simulate_scipy(args.duration, args.rate, rtol, atol * (rtol / args.rtol))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    err_sp = float(np.max(np.abs(y_sp - y_ref)))
+    print()
+    print(f"### Equal accuracy (reference: SciPy rtol {args.rtol:g}; both sides' max |dy| "
+          "against it)")
+    print()
+    print(f"- SciPy RK45 rtol {rtol:g}: max |dy| = {err_sp:.3e} m, CPU {cpu:.3f} s "
+          f"(wall {wall:.3f} s, {nfev} RHS evaluations)")
+    print("| vscpid substeps | max abs dy vs reference (m) | vscpid time (s) | ratio |")
+    print("|---:|---:|---:|---:|")
+    for k in (1, 2, 3, 4, 5, 6, 8, 12, 16):
+        try:
+            y_k, t_k, clock = vscpid_at(exe, tmp, args, k)
+            err_k = float(np.max(np.abs(y_k - y_ref))) if len(y_k) == len(y_ref) else math.inf
+        except subprocess.CalledProcessError:
+            print(f"| {k} | diverged | | |")
+            continue
+        if not math.isfinite(err_k):
+            print(f"| {k} | diverged | | |")
+            continue
+        same = cpu if clock != "wall time" else wall
+        print(f"| {k} | {err_k:.3e} | {t_k:.5f} | {same / t_k:.0f}x |")
+        if err_k <= err_sp:
+            print(f"\n- **equal accuracy**: vscpid with {k} substeps (max |dy| {err_k:.3e} m <= "
+                  f"SciPy's {err_sp:.3e} m): {t_k * 1e3:.3f} ms vs SciPy {same:.3f} s ({clock}): "
+                  f"**ratio {same / t_k:.0f}x**")
+            return
+    print("\n- equal accuracy: vscpid does not reach SciPy's error within 16 substeps "
+          "(the remaining difference is not integration error)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds, both sides")
@@ -269,6 +329,9 @@ def main():
     ap.add_argument("--repeats", type=int, default=5, help="vscpid timing repeats (best of)")
     ap.add_argument("--vscpid-bin", help="path of a built vscpid binary (default: cargo build)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary folder")
+    ap.add_argument("--equal-rtol", type=float, default=1e-3,
+                    help="SciPy rtol of the equal-accuracy comparison (default: solve_ivp's)")
+    ap.add_argument("--no-equal", action="store_true", help="skip the equal-accuracy comparison")
     ap.add_argument(
         "--accuracy-sweep",
         action="store_true",
@@ -366,6 +429,8 @@ def main():
             else:
                 print("\n- equal accuracy: no swept SciPy rtol is as accurate as vscpid; the "
                       "tight run above is the fair comparison")
+        if not args.no_equal:
+            equal_accuracy(exe, tmp, args, atol, y_py)
         ok = bool(dy[worst] <= args.tolerance_m)
         print(f"- agreement: {'PASS' if ok else 'FAIL'}")
         return 0 if ok else 1
