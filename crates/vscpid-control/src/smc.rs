@@ -206,7 +206,12 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
         let l2e3 = cb(g.lambda2 * e3);
         // s = λ1*e1 + λ2*e2 + e3, eq. (5), as `sliding_surface`.
         let s = cb(cb(cb(g.lambda1 * e1) + cb(g.lambda2 * e2)) + e3);
-        let switching_term = -cb(g.h * cfg.switching.eval(s));
+        // `s` is finite: for `sign` (the scenarios' choice) `eval` reduces to `s.sign()`.
+        let switch = match cfg.switching {
+            Switching::Sign => s.sign(),
+            other => other.eval(s),
+        };
+        let switching_term = -cb(g.h * switch);
         // The part of the equivalent control shared by both model sets: computed once.
         let shared = cb(cb(cb(signals.reference_jerk) - l1e2) - l2e3);
         let x = [
@@ -225,14 +230,23 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
         };
         self.direction = direction;
         let v = cb(equivalent_term + switching_term);
+        // `v` is finite, so `limits.clamp(v)` reduces to the two comparisons.
+        let (lo, hi) = (cfg.limits.min(), cfg.limits.max());
+        let u = if v > hi {
+            hi
+        } else if v < lo {
+            lo
+        } else {
+            v
+        };
         ControlOutput {
-            u: cfg.limits.clamp(v),
+            u,
             pd_term: T::ZERO,
             integral_term: T::ZERO,
             switching_term,
             equivalent_term,
             s,
-            saturated: cfg.limits.is_saturating(v),
+            saturated: v > hi || v < lo,
             fault: Fault::None,
         }
     }
