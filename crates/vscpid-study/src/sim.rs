@@ -343,6 +343,9 @@ pub fn robustness_spec() -> MonteCarloSpec {
     }
 }
 
+/// RK4 substeps per sample of the built-in robustness study (see [`robustness_scenario_toml`]).
+pub const ROBUSTNESS_SUBSTEPS: usize = 1;
+
 /// The built-in robustness study: the paper's dynamic experiment (`builtin("paper-dynamic")`)
 /// on the two-chamber model, with [`robustness_spec`]. Returned as the text of a study scenario
 /// file (so that it can be written out, edited and rerun with `vscpid montecarlo`).
@@ -355,6 +358,11 @@ pub fn robustness_scenario_toml() -> Result<String, StudyError> {
                      M ±50 %, load step 0-30 % of ps·A1 at 1 s"
             .into();
     s.plant.model = PlantModelKind::Twochamber;
+    // One RK4 step per 100 µs sample (the scenario's 4 cost 3.5× more): the study's metrics
+    // change by at most 0.6 % in the mean and 2 % in any single run against 16 substeps,
+    // against 8 % between the controllers it compares (convergence check in
+    // `docs/robustness.md`). `paper-dynamic` itself, and `vscpid reproduce`, keep 4.
+    s.sample.substeps = ROBUSTNESS_SUBSTEPS;
     let mut text = s.to_toml_string();
     #[derive(serde::Serialize)]
     struct Wrap {
@@ -381,6 +389,11 @@ mod tests {
         assert_eq!(st.montecarlo, robustness_spec());
         assert_eq!(st.scenario.plant.model, PlantModelKind::Twochamber);
         assert!(max_force_n(&st.scenario) > 1e4);
+        // The study's own fidelity; the built-in scenario it starts from keeps its default.
+        assert_eq!(st.scenario.sample.substeps, ROBUSTNESS_SUBSTEPS);
+        let base = vscpid_sim::builtin("paper-dynamic").unwrap();
+        assert_eq!(base.sample.substeps, 4);
+        assert_eq!(base.sample.rate_hz, st.scenario.sample.rate_hz);
     }
 
     #[test]
