@@ -37,9 +37,10 @@ pub(crate) fn sat<T: Real>(x: T) -> T {
 #[inline]
 pub(crate) fn clamp_big<T: Real>(x: T) -> T {
     let b = big::<T>();
-    if x > b {
-        b
-    } else if x < -b {
+    // Two independent selects (not an if/else-if chain) so that the compiler emits branch-free
+    // min/max instructions (`minsd`/`maxsd` on x86-64).
+    let x = if x > b { b } else { x };
+    if x < -b {
         -b
     } else {
         x

@@ -232,13 +232,8 @@ impl<T: Real> ControlLaw<T> for Smc<T> {
         let v = cb(equivalent_term + switching_term);
         // `v` is finite, so `limits.clamp(v)` reduces to the two comparisons.
         let (lo, hi) = (cfg.limits.min(), cfg.limits.max());
-        let u = if v > hi {
-            hi
-        } else if v < lo {
-            lo
-        } else {
-            v
-        };
+        let u = if v > hi { hi } else { v };
+        let u = if u < lo { lo } else { u };
         ControlOutput {
             u,
             pd_term: T::ZERO,
