@@ -317,3 +317,44 @@ fn two_chamber_derivatives_match_the_reference_form() {
     }
     assert!(worst < 1e-14, "{worst}");
 }
+
+/// The friction curve skips `exp` and `tanh` where their contribution rounds away: the same
+/// bits as the straightforward `B v + (Fc + (Fs - Fc) exp(-(v/vs)²)) tanh(v/v_eps)` over a dense
+/// velocity sweep, for several friction levels (including a power of two, zero and equal
+/// `Fs = Fc`).
+#[test]
+fn two_chamber_friction_equals_the_straightforward_curve_bit_for_bit() {
+    use vscpid_plant::{TwoChamberModel, TwoChamberParams, TwoChamberSpec};
+    for (fc, fs, vs, veps) in [
+        (100.0, 150.0, 0.01, 1.0e-3),
+        (64.0, 1000.0, 0.003, 1.0e-4),
+        (0.0, 0.0, 0.01, 1.0e-3),
+        (0.0, 5.0, 0.01, 1.0e-3),
+        (250.0, 250.0, 0.02, 2.0e-3),
+        (1.0e-3, 3.0e4, 0.05, 1.0e-2),
+    ] {
+        let spec = TwoChamberSpec {
+            coulomb_friction_n: fc,
+            static_friction_n: fs,
+            stribeck_velocity_m_s: vs,
+            friction_smoothing_velocity_m_s: veps,
+            ..TwoChamberSpec::paper_defaults()
+        };
+        let m = TwoChamberModel::new(TwoChamberParams::try_new(spec).unwrap());
+        let s = m.params().spec();
+        let mut v = -2.0f64;
+        while v <= 2.0 {
+            for w in [v, v + 1.0e-7, -0.0, 0.0] {
+                let stribeck = (w / s.stribeck_velocity_m_s).powi(2);
+                let level = s.coulomb_friction_n
+                    + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+                let r = s.viscous_damping_n_s_per_m * w
+                    + level * (w / s.friction_smoothing_velocity_m_s).tanh();
+                let f = m.friction_force_n(w);
+                assert_eq!(f.to_bits(), r.to_bits(), "v = {w}, Fc = {fc}: {f} vs {r}");
+            }
+            v += 3.3e-5;
+        }
+        assert!(m.friction_force_n(f64::NAN).is_nan());
+    }
+}

@@ -407,6 +407,36 @@ struct Constants {
     half_stroke_m: f64,
     /// `A2/A1`.
     area_ratio: f64,
+    /// Above this `(v/vs)²` the Stribeck term `(Fs - Fc) exp(-(v/vs)²)` is below a quarter ulp
+    /// of `Fc` (or `exp` underflows to 0), so `Fc + (Fs - Fc) exp(…)` rounds to `Fc` exactly
+    /// and `exp` is skipped.
+    stribeck_skip: f64,
+}
+
+/// `|x|` from which every `tanh` in use returns `±1` exactly (glibc's own cut-off; the true
+/// value differs from 1 by less than 2^-60 there).
+const TANH_SATURATED: f64 = 22.0;
+
+/// `tanh(x)`, without the libm call where the result is `±1` exactly.
+#[inline]
+fn tanh_fast(x: f64) -> f64 {
+    if x.abs() >= TANH_SATURATED {
+        1.0f64.copysign(x)
+    } else {
+        x.tanh()
+    }
+}
+
+/// See [`Constants::stribeck_skip`]: `exp(-750)` is 0 in `f64`; otherwise the smallest `s` with
+/// `rise·e^-s <= ulp(Fc)/4`, plus a margin of 1.
+fn stribeck_skip(coulomb_n: f64, rise_n: f64) -> f64 {
+    const UNDERFLOW: f64 = 750.0;
+    if coulomb_n > 0.0 && coulomb_n.is_finite() && rise_n > 0.0 {
+        let ulp = f64::from_bits(coulomb_n.to_bits() + 1) - coulomb_n;
+        ((rise_n / (0.25 * ulp)).ln() + 1.0).min(UNDERFLOW)
+    } else {
+        UNDERFLOW
+    }
 }
 
 /// Smoothstep on `[0, 1]`.
@@ -438,6 +468,10 @@ impl TwoChamberModel {
             two_zeta_w,
             half_stroke_m: s.stroke_m / 2.0,
             area_ratio: params.area_ratio(),
+            stribeck_skip: stribeck_skip(
+                s.coulomb_friction_n,
+                s.static_friction_n - s.coulomb_friction_n,
+            ),
         };
         Self { params, c }
     }
@@ -510,8 +544,13 @@ impl TwoChamberModel {
         let s = &self.params.spec;
         let v = velocity_m_s;
         let stribeck = (v / s.stribeck_velocity_m_s).powi(2);
-        let level = s.coulomb_friction_n + self.c.stribeck_rise_n * (-stribeck).exp();
-        s.viscous_damping_n_s_per_m * v + level * (v / s.friction_smoothing_velocity_m_s).tanh()
+        // Same bits as `Fc + (Fs - Fc) * exp(-stribeck)` (see `Constants::stribeck_skip`).
+        let level = if stribeck > self.c.stribeck_skip {
+            s.coulomb_friction_n
+        } else {
+            s.coulomb_friction_n + self.c.stribeck_rise_n * (-stribeck).exp()
+        };
+        s.viscous_damping_n_s_per_m * v + level * tanh_fast(v / s.friction_smoothing_velocity_m_s)
     }
 
     /// End-stop force (N) at `(y, y')`: a spring-damper beyond `±L/2` that only pushes back.
