@@ -621,7 +621,14 @@ impl TwoChamberModel {
     fn floor_rate(&self, p: f64, dp: f64) -> f64 {
         let s = &self.params.spec;
         if s.pressure_floor && dp < 0.0 {
-            dp * smoothstep((p - s.pressure_floor_pa) / PRESSURE_FLOOR_BAND_PA)
+            let above = p - s.pressure_floor_pa;
+            if above >= PRESSURE_FLOOR_BAND_PA {
+                // Above the band the smoothstep is 1 exactly (`above/band >= 1` is clamped to
+                // 1 and `1·1·(3 − 2) = 1`), so this is `dp * 1.0` without the division.
+                dp
+            } else {
+                dp * smoothstep(above / PRESSURE_FLOOR_BAND_PA)
+            }
         } else {
             dp
         }
@@ -725,6 +732,40 @@ impl Plant<6> for TwoChamberModel {
             cap_pressure_pa: Some(x[2]),
             rod_pressure_pa: Some(x[3]),
             spool_position_m: xv,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pressure floor's shortcut above the band gives the same bits as the smoothstep form.
+    #[test]
+    fn floor_rate_shortcut_equals_the_smoothstep_form_bit_for_bit() {
+        for floor in [0.0, -2.0e5, 1.0e5] {
+            let spec = TwoChamberSpec {
+                tank_pressure_pa: 1.0e5,
+                pressure_floor_pa: floor,
+                ..TwoChamberSpec::paper_defaults()
+            };
+            let m = TwoChamberModel::new(TwoChamberParams::try_new(spec).unwrap());
+            let mut p = floor - 2.0e4;
+            while p < floor + 3.0e4 {
+                for q in [p, floor + PRESSURE_FLOOR_BAND_PA, 7.0e6, 1.0e300] {
+                    for dp in [-1.0e9, -3.5, -0.0, 0.0, 2.0e8] {
+                        let reference = if dp < 0.0 {
+                            dp * smoothstep((q - floor) / PRESSURE_FLOOR_BAND_PA)
+                        } else {
+                            dp
+                        };
+                        let r = m.floor_rate(q, dp);
+                        assert_eq!(r.to_bits(), reference.to_bits(), "p = {q}, dp = {dp}");
+                    }
+                }
+                p += 0.37;
+            }
+            assert!(m.floor_rate(f64::NAN, -1.0).is_nan());
         }
     }
 }

@@ -381,7 +381,11 @@ impl MetricsAccumulator {
         }
         if w > 0 {
             self.ring[self.ring_head] = (k, de);
-            self.ring_head = (self.ring_head + 1) % self.ring.len();
+            // `(head + 1) % len` without the integer division.
+            self.ring_head += 1;
+            if self.ring_head == self.ring.len() {
+                self.ring_head = 0;
+            }
         }
     }
 
