@@ -261,6 +261,16 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
             "robustness",
         )?;
         report.blocks.extend(blocks);
+    } else {
+        report.push(Block::Heading(2, "Robustness".into()));
+        report.push(Block::Para(
+            "Claim 6's \"robust\" is judged above only on the two nominal runs, as in the paper. \
+             `vscpid reproduce --robustness N` adds the built-in paired Monte Carlo study (dynamic \
+             experiment, two-chamber model, βe ±20 %, ps ±10 %, M ±50 %, load steps 0–30 % of \
+             ps·A1) with its summary and verdict to this report; docs/robustness.md has a \
+             10,000-run result."
+                .into(),
+        ));
     }
     report.push(Block::Heading(2, "Metric definitions".into()));
     report.push(Block::Para(
