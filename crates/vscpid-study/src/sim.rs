@@ -358,7 +358,7 @@ pub fn robustness_scenario_toml() -> Result<String, StudyError> {
                      M ±50 %, load step 0-30 % of ps·A1 at 1 s"
             .into();
     s.plant.model = PlantModelKind::Twochamber;
-    // One RK4 step per 100 µs sample (the scenario's 4 cost 3.5× more): the study's metrics
+    // One RK4 step per 100 µs sample (the scenario's 4 cost 3× more CPU): the study's metrics
     // change by at most 0.6 % in the mean and 2 % in any single run against 16 substeps,
     // against 8 % between the controllers it compares (convergence check in
     // `docs/robustness.md`). `paper-dynamic` itself, and `vscpid reproduce`, keep 4.
