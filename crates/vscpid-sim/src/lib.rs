@@ -20,9 +20,10 @@ pub mod scenario;
 pub mod sensing;
 
 pub use error::{ScenarioError, SimError};
-pub use metrics::{Metrics, MetricsConfig};
+pub use metrics::{MetricNeeds, Metrics, MetricsConfig};
 pub use observer::{CsvWriter, MetricsObserver, Observer, Recorder, SampleRecord};
 pub use runner::{run, PlantPhase, RunConfig, RunStats};
 pub use scenario::{
-    builtin, builtin_names, convergence_study, run_all, run_scenario, RunSummary, Scenario,
+    builtin, builtin_names, convergence_study, run_all, run_scenario, run_scenario_with_metrics,
+    RunSummary, Scenario,
 };

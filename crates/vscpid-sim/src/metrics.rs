@@ -34,6 +34,80 @@
 
 use std::f64::consts::PI;
 
+/// Which of the optional metric groups an accumulator computes.
+///
+/// The core metrics — sample count, RMSE, max |e| and IAE — are always computed. Every other
+/// group can be switched off by a caller that does not read it (the Monte Carlo study records a
+/// few metrics of 20,000-sample runs, and the phase-lag DFT alone costs a `sin_cos` per sample).
+/// A group that is off leaves its fields of [`Metrics`] at `NaN` (plain numbers) or `None`
+/// (optional ones); the groups that are on give bit-identical values to [`MetricNeeds::ALL`],
+/// because each group only reads the sample and its own state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MetricNeeds {
+    /// `ise_m2_s`, `itae_m_s2`.
+    pub error_integrals: bool,
+    /// `effort_u2_s`, `effort_abs_u_s`, `chattering_u_per_s`, `zero_crossings_per_s`.
+    pub control: bool,
+    /// `steady_state_error_m`.
+    pub steady_state: bool,
+    /// `max_abs_error_extension_m`, `max_abs_error_retraction_m`.
+    pub direction: bool,
+    /// `settling_time_s`, `overshoot_percent`.
+    pub settling: bool,
+    /// `disturbance_peak_error_m`, `recovery_time_s`.
+    pub disturbance: bool,
+    /// `phase_lag_deg` (a `sin_cos` per sample inside the DFT window).
+    pub phase_lag: bool,
+    /// `reversal_roughness_m_per_s` (a ring buffer of the reversal window).
+    pub reversal_roughness: bool,
+}
+
+impl MetricNeeds {
+    /// Every metric (the default everywhere).
+    pub const ALL: MetricNeeds = MetricNeeds {
+        error_integrals: true,
+        control: true,
+        steady_state: true,
+        direction: true,
+        settling: true,
+        disturbance: true,
+        phase_lag: true,
+        reversal_roughness: true,
+    };
+
+    /// Only the core metrics: samples, RMSE, max |e|, IAE.
+    pub const CORE: MetricNeeds = MetricNeeds {
+        error_integrals: false,
+        control: false,
+        steady_state: false,
+        direction: false,
+        settling: false,
+        disturbance: false,
+        phase_lag: false,
+        reversal_roughness: false,
+    };
+
+    /// The union of two sets.
+    pub fn union(self, o: MetricNeeds) -> MetricNeeds {
+        MetricNeeds {
+            error_integrals: self.error_integrals || o.error_integrals,
+            control: self.control || o.control,
+            steady_state: self.steady_state || o.steady_state,
+            direction: self.direction || o.direction,
+            settling: self.settling || o.settling,
+            disturbance: self.disturbance || o.disturbance,
+            phase_lag: self.phase_lag || o.phase_lag,
+            reversal_roughness: self.reversal_roughness || o.reversal_roughness,
+        }
+    }
+}
+
+impl Default for MetricNeeds {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
 /// What the metrics need to know before the run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetricsConfig {
@@ -55,6 +129,8 @@ pub struct MetricsConfig {
     pub reversal_window_s: f64,
     /// Controller sample period (s), to size the reversal ring buffer.
     pub sample_period_s: f64,
+    /// The optional metric groups to compute (default [`MetricNeeds::ALL`]).
+    pub needs: MetricNeeds,
 }
 
 impl MetricsConfig {
@@ -70,6 +146,7 @@ impl MetricsConfig {
             phase_skip_s: 0.0,
             reversal_window_s: 0.02,
             sample_period_s,
+            needs: MetricNeeds::ALL,
         }
     }
 }
@@ -198,23 +275,26 @@ impl MetricsAccumulator {
             1.0
         };
         let w = (cfg.reversal_window_s.max(0.0) / ts).round();
-        let w = if w.is_finite() {
+        let w = if !cfg.needs.reversal_roughness {
+            0
+        } else if w.is_finite() {
             (w as usize).min(1 << 20)
         } else {
             0
         };
-        let (phase_start, phase_end) = match cfg.sinusoid_frequency_hz {
-            Some(f) if f > 0.0 && f.is_finite() => {
-                let span = cfg.duration_s - cfg.phase_skip_s.max(0.0);
-                let periods = (span * f + 1e-9).floor();
-                if periods >= 1.0 {
-                    (Some(cfg.duration_s - periods / f), cfg.duration_s)
-                } else {
-                    (None, 0.0)
+        let (phase_start, phase_end) =
+            match cfg.sinusoid_frequency_hz.filter(|_| cfg.needs.phase_lag) {
+                Some(f) if f > 0.0 && f.is_finite() => {
+                    let span = cfg.duration_s - cfg.phase_skip_s.max(0.0);
+                    let periods = (span * f + 1e-9).floor();
+                    if periods >= 1.0 {
+                        (Some(cfg.duration_s - periods / f), cfg.duration_s)
+                    } else {
+                        (None, 0.0)
+                    }
                 }
-            }
-            _ => (None, 0.0),
-        };
+                _ => (None, 0.0),
+            };
         Self {
             cfg,
             n: 0,
@@ -255,6 +335,7 @@ impl MetricsAccumulator {
     /// Adds one sample (no allocation).
     pub fn push(&mut self, s: &MetricsSample) {
         let cfg = self.cfg;
+        let needs = cfg.needs;
         let e = s.position_m - s.reference_m;
         let ae = e.abs();
         let k = self.n;
@@ -266,60 +347,73 @@ impl MetricsAccumulator {
             let dt = s.time_s - p.time_s;
             let pe = p.position_m - p.reference_m;
             self.iae += 0.5 * (pe.abs() + ae) * dt;
-            self.ise += 0.5 * (pe * pe + e * e) * dt;
-            self.itae += 0.5 * (p.time_s * pe.abs() + s.time_s * ae) * dt;
-            self.effort2 += p.control * p.control * dt;
-            self.effort1 += p.control.abs() * dt;
-            self.tv_u += (s.control - p.control).abs();
+            if needs.error_integrals {
+                self.ise += 0.5 * (pe * pe + e * e) * dt;
+                self.itae += 0.5 * (p.time_s * pe.abs() + s.time_s * ae) * dt;
+            }
+            if needs.control {
+                self.effort2 += p.control * p.control * dt;
+                self.effort1 += p.control.abs() * dt;
+                self.tv_u += (s.control - p.control).abs();
+            }
             de = (e - pe).abs();
         }
-        let su = if s.control > 0.0 {
-            1.0
-        } else if s.control < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        if su != 0.0 {
-            if self.last_sign_u != 0.0 && su != self.last_sign_u {
-                self.crossings += 1;
+        if needs.control {
+            let su = if s.control > 0.0 {
+                1.0
+            } else if s.control < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            if su != 0.0 {
+                if self.last_sign_u != 0.0 && su != self.last_sign_u {
+                    self.crossings += 1;
+                }
+                self.last_sign_u = su;
             }
-            self.last_sign_u = su;
         }
-        if s.time_s >= 0.9 * cfg.duration_s - 1e-12 {
+        if needs.steady_state && s.time_s >= 0.9 * cfg.duration_s - 1e-12 {
             self.ss_sum += e;
             self.ss_n += 1;
         }
-        if s.reference_velocity_m_s > 0.0 {
-            self.ext_max = self.ext_max.max(ae);
-        } else if s.reference_velocity_m_s < 0.0 {
-            self.ret_max = self.ret_max.max(ae);
+        if needs.direction {
+            if s.reference_velocity_m_s > 0.0 {
+                self.ext_max = self.ext_max.max(ae);
+            } else if s.reference_velocity_m_s < 0.0 {
+                self.ret_max = self.ret_max.max(ae);
+            }
         }
         // Settling and overshoot on [t_start, t_d).
-        let before_event = cfg.disturbance_time_s.is_none_or(|td| s.time_s < td);
-        match cfg.step {
-            Some((t0, r0, r1)) => {
-                if s.time_s >= t0 && before_event {
-                    let h = r1 - r0;
-                    self.settle.push(
-                        s.time_s,
-                        (s.position_m - r1).abs() >= cfg.settling_fraction * h.abs(),
-                    );
-                    self.dev_max = self.dev_max.max((s.position_m - r0) * h.signum());
+        if needs.settling {
+            let before_event = cfg.disturbance_time_s.is_none_or(|td| s.time_s < td);
+            match cfg.step {
+                Some((t0, r0, r1)) => {
+                    if s.time_s >= t0 && before_event {
+                        let h = r1 - r0;
+                        self.settle.push(
+                            s.time_s,
+                            (s.position_m - r1).abs() >= cfg.settling_fraction * h.abs(),
+                        );
+                        self.dev_max = self.dev_max.max((s.position_m - r0) * h.signum());
+                    }
                 }
-            }
-            None => {
-                if before_event {
-                    self.settle.push(s.time_s, ae >= cfg.tracking_band_m);
+                None => {
+                    if before_event {
+                        self.settle.push(s.time_s, ae >= cfg.tracking_band_m);
+                    }
                 }
             }
         }
-        if let Some(td) = cfg.disturbance_time_s {
-            if s.time_s >= td {
-                self.dist_peak = self.dist_peak.max(ae);
-                self.recover.push(s.time_s, ae >= self.tolerance());
+        if needs.disturbance {
+            if let Some(td) = cfg.disturbance_time_s {
+                if s.time_s >= td {
+                    self.dist_peak = self.dist_peak.max(ae);
+                    self.recover.push(s.time_s, ae >= self.tolerance());
+                }
             }
         }
+        // `phase_start` is `None` when the phase lag is not needed.
         if let (Some(start), Some(f)) = (self.phase_start, cfg.sinusoid_frequency_hz) {
             let half = 0.5 * cfg.sample_period_s;
             if s.time_s >= start - half && s.time_s < self.phase_end - half {
@@ -330,7 +424,9 @@ impl MetricsAccumulator {
                 self.dft_r.1 -= s.reference_m * sn;
             }
         }
-        self.push_roughness(k, s.reference_velocity_m_s, de);
+        if needs.reversal_roughness {
+            self.push_roughness(k, s.reference_velocity_m_s, de);
+        }
         self.prev = Some(*s);
     }
 
@@ -420,7 +516,7 @@ impl MetricsAccumulator {
             Some(lag)
         });
         let ts = cfg.sample_period_s;
-        Metrics {
+        let m = Metrics {
             samples: self.n,
             rmse_m: if self.n > 0 {
                 (self.sum_e2 / self.n as f64).sqrt()
@@ -454,7 +550,45 @@ impl MetricsAccumulator {
             phase_lag_deg,
             reversal_roughness_m_per_s: (self.reversals > 0 && self.rough_n > 0)
                 .then(|| self.rough_tv / (self.rough_n as f64 * ts)),
+        };
+        Self::blank_skipped(m, cfg.needs)
+    }
+
+    /// Sets the fields of the groups that were not computed to `NaN` / `None`.
+    fn blank_skipped(mut m: Metrics, needs: MetricNeeds) -> Metrics {
+        let nan = f64::NAN;
+        if !needs.error_integrals {
+            m.ise_m2_s = nan;
+            m.itae_m_s2 = nan;
         }
+        if !needs.control {
+            m.effort_u2_s = nan;
+            m.effort_abs_u_s = nan;
+            m.chattering_u_per_s = nan;
+            m.zero_crossings_per_s = nan;
+        }
+        if !needs.steady_state {
+            m.steady_state_error_m = nan;
+        }
+        if !needs.direction {
+            m.max_abs_error_extension_m = nan;
+            m.max_abs_error_retraction_m = nan;
+        }
+        if !needs.settling {
+            m.settling_time_s = None;
+            m.overshoot_percent = None;
+        }
+        if !needs.disturbance {
+            m.disturbance_peak_error_m = None;
+            m.recovery_time_s = None;
+        }
+        if !needs.phase_lag {
+            m.phase_lag_deg = None;
+        }
+        if !needs.reversal_roughness {
+            m.reversal_roughness_m_per_s = None;
+        }
+        m
     }
 }
 

@@ -20,7 +20,7 @@ use vscpid_plant::{
 
 use crate::disturbance::{Disturbance, DisturbanceSpec};
 use crate::error::{ScenarioError, SimError};
-use crate::metrics::{Metrics, MetricsConfig};
+use crate::metrics::{MetricNeeds, Metrics, MetricsConfig};
 use crate::observer::{Fanout, MetricsObserver, Observer};
 use crate::reference::{Reference, ReferenceSpec, TableReference};
 use crate::runner::{run, PlantPhase, RunConfig, RunStats};
@@ -1073,6 +1073,7 @@ fn run_generic<P, const N: usize>(
     plants: &[PlantPhase<P>],
     friction_as_force: bool,
     controller_index: usize,
+    needs: MetricNeeds,
     observers: &mut [&mut dyn Observer],
 ) -> Result<RunSummary, SimError>
 where
@@ -1083,7 +1084,9 @@ where
     let rc = scenario.run_config();
     let mut sensing = Sensing::from_spec(&scenario.sensing, rc.sample_period_s());
     let mut law = scenario.build_controller(controller_index)?;
-    let mut metrics = MetricsObserver::new(scenario.metrics_config()?);
+    let mut metrics_config = scenario.metrics_config()?;
+    metrics_config.needs = needs;
+    let mut metrics = MetricsObserver::new(metrics_config);
     let first = &plants[0].plant;
     let (f0, _) = disturbance.evaluate(&crate::disturbance::LoadContext::default());
     let x0 = first.rest_state(scenario.initial_position_m, f0);
@@ -1123,6 +1126,21 @@ pub fn run_scenario(
     controller_index: usize,
     observers: &mut [&mut dyn Observer],
 ) -> Result<RunSummary, SimError> {
+    run_scenario_with_metrics(scenario, controller_index, MetricNeeds::ALL, observers)
+}
+
+/// [`run_scenario`] computing only the optional metric groups in `needs` (the core metrics
+/// always; see [`MetricNeeds`]): the simulation is the same, the metrics that are computed are
+/// bit-identical to [`run_scenario`]'s, the others are `NaN` / `None`.
+///
+/// # Errors
+/// As [`run_scenario`].
+pub fn run_scenario_with_metrics(
+    scenario: &Scenario,
+    controller_index: usize,
+    needs: MetricNeeds,
+    observers: &mut [&mut dyn Observer],
+) -> Result<RunSummary, SimError> {
     if controller_index >= scenario.controllers.len() {
         return Err(SimError::NoSuchController {
             index: controller_index,
@@ -1145,7 +1163,7 @@ pub fn run_scenario(
                 start_s: f64::NEG_INFINITY,
                 plant: PaperModel::new(params),
             }];
-            run_generic::<_, 3>(scenario, &plants, true, controller_index, observers)
+            run_generic::<_, 3>(scenario, &plants, true, controller_index, needs, observers)
         }
         PlantModelKind::Twochamber => {
             let mut plants = Vec::new();
@@ -1167,7 +1185,7 @@ pub fn run_scenario(
                     plant: TwoChamberModel::new(p),
                 });
             }
-            run_generic::<_, 6>(scenario, &plants, false, controller_index, observers)
+            run_generic::<_, 6>(scenario, &plants, false, controller_index, needs, observers)
         }
     }
 }

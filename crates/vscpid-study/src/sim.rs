@@ -6,7 +6,7 @@ use vscpid_plant::ParameterScaling;
 use vscpid_sim::disturbance::DisturbanceSpec;
 use vscpid_sim::scenario::PlantModelKind;
 use vscpid_sim::sensing::SensingSpec;
-use vscpid_sim::{run_scenario, Metrics, Scenario};
+use vscpid_sim::{run_scenario_with_metrics, MetricNeeds, Metrics, Scenario};
 
 use crate::exec::Evaluator;
 use crate::runs::ControllerOutcome;
@@ -102,6 +102,50 @@ impl MetricKind {
             .unwrap_or("?")
     }
 
+    /// The optional metric groups (beyond the always-computed core) that [`MetricKind::value`]
+    /// reads for this metric.
+    pub fn needs(self) -> MetricNeeds {
+        let core = MetricNeeds::CORE;
+        match self {
+            MetricKind::Rmse | MetricKind::MaxAbs | MetricKind::Iae => core,
+            MetricKind::Ise | MetricKind::Itae => MetricNeeds {
+                error_integrals: true,
+                ..core
+            },
+            MetricKind::SteadyState => MetricNeeds {
+                steady_state: true,
+                ..core
+            },
+            MetricKind::DisturbancePeak | MetricKind::RecoveryTime => MetricNeeds {
+                disturbance: true,
+                ..core
+            },
+            MetricKind::SettlingTime => MetricNeeds {
+                settling: true,
+                ..core
+            },
+            MetricKind::PhaseLag => MetricNeeds {
+                phase_lag: true,
+                ..core
+            },
+            MetricKind::ReversalRoughness => MetricNeeds {
+                reversal_roughness: true,
+                ..core
+            },
+            MetricKind::Chattering | MetricKind::Effort => MetricNeeds {
+                control: true,
+                ..core
+            },
+        }
+    }
+
+    /// The union of [`MetricKind::needs`] over `metrics`.
+    pub fn needs_of(metrics: &[MetricKind]) -> MetricNeeds {
+        metrics
+            .iter()
+            .fold(MetricNeeds::CORE, |n, m| n.union(m.needs()))
+    }
+
     /// The value from a run's metrics; `Err` when the metric is undefined for the scenario.
     pub fn value(self, m: &Metrics) -> Result<f64, String> {
         let undefined = |what: &str| Err(format!("metric {what} is undefined for this scenario"));
@@ -192,6 +236,8 @@ pub struct SimEvaluator {
     seed: u64,
     controllers: Vec<(usize, String)>,
     metrics: Vec<MetricKind>,
+    /// The metric groups `metrics` read; the others are not computed.
+    needs: MetricNeeds,
 }
 
 impl SimEvaluator {
@@ -251,11 +297,13 @@ impl SimEvaluator {
         if controllers.is_empty() {
             return Err(StudyError::Setup("the scenario has no controller".into()));
         }
+        let needs = MetricKind::needs_of(&metrics);
         Ok(Self {
             base,
             seed,
             controllers,
             metrics,
+            needs,
         })
     }
 
@@ -277,7 +325,8 @@ impl Evaluator for SimEvaluator {
         self.controllers
             .iter()
             .map(|(ci, _)| {
-                let r = run_scenario(&s, *ci, &mut []).map_err(|e| e.to_string())?;
+                let r = run_scenario_with_metrics(&s, *ci, self.needs, &mut [])
+                    .map_err(|e| e.to_string())?;
                 self.metrics.iter().map(|m| m.value(&r.metrics)).collect()
             })
             .collect()
@@ -426,6 +475,54 @@ mod tests {
         if let DisturbanceSpec::LoadStep { force_n, .. } = steps[0] {
             assert!((force_n - 0.2 * max_force_n(&st.scenario)).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn every_study_metric_is_computed_by_its_lean_mode() {
+        // The study's scenario, shortened, with a load step: every metric is defined.
+        let st = parse_study_scenario(&robustness_scenario_toml().unwrap(), "r", None).unwrap();
+        let sample = Sample {
+            index: 0,
+            factors: [1.1, 0.95, 1.4, 1.0, 1.0, 1.0, 1.0],
+            load: Some(crate::sampling::LoadDraw {
+                force: LoadForce::FractionOfMax(0.2),
+                time_s: 1.0,
+            }),
+        };
+        let s = scenario_for_sample(&st.scenario, &sample, 1);
+        for ci in 0..s.controllers.len() {
+            let full = vscpid_sim::run_scenario(&s, ci, &mut []).unwrap();
+            for (kind, name) in MetricKind::ALL {
+                let needs = kind.needs();
+                let lean = run_scenario_with_metrics(&s, ci, needs, &mut []).unwrap();
+                let want = kind.value(&full.metrics).unwrap();
+                let got = kind.value(&lean.metrics).unwrap();
+                assert_eq!(got.to_bits(), want.to_bits(), "{name}, controller {ci}");
+                // The metric really depends on its group: without it, it is blank.
+                if needs != MetricNeeds::CORE {
+                    let core =
+                        run_scenario_with_metrics(&s, ci, MetricNeeds::CORE, &mut []).unwrap();
+                    assert!(
+                        kind.value(&core.metrics).map_or(true, |v| !v.is_finite()),
+                        "{name} is computed without its group"
+                    );
+                }
+            }
+        }
+        // The evaluator takes the union of its metrics' needs.
+        let mut spec = st.montecarlo.clone();
+        spec.metrics = Some(vec!["rmse".into(), "phase_lag".into(), "effort".into()]);
+        let ev = SimEvaluator::new(st.scenario.clone(), &spec, 1).unwrap();
+        assert_eq!(
+            ev.needs,
+            MetricNeeds {
+                phase_lag: true,
+                control: true,
+                ..MetricNeeds::CORE
+            }
+        );
+        let ev = SimEvaluator::new(st.scenario.clone(), &st.montecarlo, 1).unwrap();
+        assert_eq!(ev.needs, MetricNeeds::CORE);
     }
 
     #[test]
