@@ -68,6 +68,7 @@ macro_rules! format {
 }
 
 mod error;
+mod lanes;
 #[cfg(any(test, not(feature = "std")))]
 mod math;
 mod orifice;
@@ -82,10 +83,11 @@ pub use paper::{
     Direction, DirectionCoefficients, PaperModel, PaperParams, PaperParamsSpec,
     PRESSURE_MARGIN_FLOOR_FRACTION,
 };
+pub use lanes::PlantLanes;
 pub use paper_lanes::PaperLanes;
 pub use plant::{Plant, PlantInput, PlantOutputs};
 pub use scaling::{ParameterScaling, ScalingFactor};
 pub use two_chamber::{
-    TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics, MIN_VOLUME_FRACTION_OF_DEAD,
+    TwoChamberLanes, TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics, MIN_VOLUME_FRACTION_OF_DEAD,
     PRESSURE_FLOOR_BAND_PA,
 };

@@ -23,7 +23,7 @@ pub(crate) fn signed_root(delta_p_pa: f64, laminar_pressure_pa: f64, density: f6
 
 /// Above this magnitude (Pa) `Δp²` could overflow, so [`signed_root_with`] falls back to
 /// `hypot` (never reached by a physical state: 1e150 Pa).
-const SQUARE_SAFE_PA: f64 = 1.0e150;
+pub(crate) const SQUARE_SAFE_PA: f64 = 1.0e150;
 
 /// [`signed_root`] with its state-independent parts precomputed: `laminar_sq = p_lam²` and
 /// `k = sqrt(2/ρ)` (the same expressions, so the same bits).

@@ -18,6 +18,7 @@
 
 #[cfg(not(feature = "std"))]
 use crate::math::FloatExt;
+use crate::lanes::PlantLanes;
 use crate::paper::PaperModel;
 use vscpid_control::Direction;
 
@@ -144,6 +145,33 @@ impl<const L: usize> PaperLanes<L> {
                 - g * kc * fl
                 - rate_over_m;
         }
+    }
+}
+
+impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
+    type Model = PaperModel;
+
+    /// Any paper models can share a batch.
+    fn try_new(models: &[PaperModel; L]) -> Result<Self, &'static str> {
+        Ok(Self::new(models))
+    }
+
+    fn models(&self) -> &[PaperModel; L] {
+        PaperLanes::models(self)
+    }
+
+    fn hold_spool(&mut self, spool_m: &[f64; L]) {
+        PaperLanes::hold_spool(self, spool_m);
+    }
+
+    fn derivatives(
+        &self,
+        x: &[[f64; L]; 3],
+        load_n: &[f64; L],
+        load_rate: Option<&[f64; L]>,
+        dx: &mut [[f64; L]; 3],
+    ) {
+        PaperLanes::derivatives(self, x, load_n, load_rate, dx);
     }
 }
 

@@ -1,10 +1,11 @@
-//! Lockstep batches: many independent runs of the paper model advanced together, for studies.
+//! Lockstep batches: many independent runs of one model advanced together, for studies.
 //!
 //! A Monte Carlo study runs the same scenario thousands of times with drawn parameters. One run
 //! is bound by the latency of the paper model's derivative chain (`docs/performance.md`), so a
 //! core sits mostly idle; [`run_lockstep`] advances [`LANES`] runs at the same instants instead:
 //! the plant states are held as structure-of-arrays (`x[component][lane]`) and integrated by
-//! [`vscpid_ode::integrate_rk4_lanes`] over [`vscpid_plant::PaperLanes`], branch-free `[f64; L]`
+//! [`vscpid_ode::integrate_rk4_lanes`] over the model's [`vscpid_plant::PlantLanes`]
+//! ([`vscpid_plant::PaperLanes`], [`vscpid_plant::TwoChamberLanes`]), branch-free `[f64; L]`
 //! loops that the compiler vectorises and whose independent lanes overlap in the out-of-order
 //! core. Per lane, with selects: the direction branch (chosen per sample interval), the pressure
 //! floor, the load ramp; per-lane divergence marks a lane failed while the others go on. The
@@ -14,18 +15,19 @@
 //!
 //! **Same bits.** Every lane gives exactly the result of [`PreparedScenario::run`] for that
 //! scenario and controller (metrics, counters, failure time and message): the integration
-//! performs each lane's scalar operations in the same order (see `PaperLanes`), and a test
+//! performs each lane's scalar operations in the same order (see `PlantLanes`), and a test
 //! compares the batch with the scalar runs bit for bit. So a study's output does not depend on
 //! how its runs were grouped (threads, shards, batch or not).
 //!
-//! **When.** A batch needs the paper model (one plant phase), a load that is no load or one load
-//! step without an integrator stop (ramped, the built-in scenarios' 1 ms), and the same timing
-//! and reference in every lane; any sensing and controller. Anything else
-//! ([`lockstep_unsupported`] says why) runs lane by lane on the scalar path, with the same
-//! results. The two-chamber model is not batched (yet): its runs take the scalar path.
+//! **When.** A batch needs one plant phase of the paper or the two-chamber model (two-chamber
+//! lanes also the same model structure: valve dynamics kind, saturation, pressure floor, laminar
+//! orifice, variable volumes, end stops), a load that is no load or one load step without an
+//! integrator stop (ramped, the built-in scenarios' 1 ms), and the same timing and reference in
+//! every lane; any sensing and controller. Anything else ([`lockstep_unsupported`] says why)
+//! runs lane by lane on the scalar path, with the same results.
 
 use vscpid_ode::{integrate_rk4_lanes, LaneSystem};
-use vscpid_plant::{PaperLanes, PaperModel, Plant};
+use vscpid_plant::{PaperLanes, Plant, PlantLanes, TwoChamberLanes};
 
 use crate::disturbance::{add_step, At, Disturbance};
 use crate::error::SimError;
@@ -41,13 +43,16 @@ pub const LANES: usize = 8;
 
 /// Why the runs of `prepared` cannot be batched, or `None` when they can.
 pub fn lockstep_unsupported(prepared: &PreparedScenario) -> Option<&'static str> {
-    match prepared.plants() {
-        ScenarioPlants::TwoChamber(_) => Some("the two-chamber model is not batched"),
-        ScenarioPlants::Paper(p) if p.len() != 1 => Some("a plant schedule with several phases"),
-        ScenarioPlants::Paper(_) => match prepared.disturbance().single_step() {
-            None => Some("a load other than none or one step without an integrator stop"),
-            Some(_) => None,
-        },
+    let phases = match prepared.plants() {
+        ScenarioPlants::Paper(p) => p.len(),
+        ScenarioPlants::TwoChamber(p) => p.len(),
+    };
+    if phases != 1 {
+        return Some("a plant schedule with several phases");
+    }
+    match prepared.disturbance().single_step() {
+        None => Some("a load other than none or one step without an integrator stop"),
+        Some(_) => None,
     }
 }
 
@@ -88,11 +93,14 @@ pub fn run_lockstep(
     out
 }
 
-/// Every lane batchable, with a valid controller, and the same timing and reference.
+/// Every lane batchable, of the same model, with a valid controller, and the same timing and
+/// reference.
 fn compatible(chunk: &[(&PreparedScenario, usize)]) -> bool {
     let (first, _) = chunk[0];
+    let kind = |p: &PreparedScenario| core::mem::discriminant(p.plants());
     chunk.iter().all(|(p, i)| {
         lockstep_unsupported(p).is_none()
+            && kind(p) == kind(first)
             && p.law(*i).is_some()
             && p.run_config() == first.run_config()
             && p.reference() == first.reference()
@@ -176,16 +184,19 @@ impl<const L: usize> LaneLoad<L> {
 }
 
 /// The plants of a batch under their held spool commands and loads: the ODE the lanes see.
-struct LaneLoop<const L: usize> {
-    plants: PaperLanes<L>,
+struct LaneLoop<B, const L: usize> {
+    plants: B,
     load: LaneLoad<L>,
     /// The end of the sample interval being integrated (see `LoadContext::segment_end_s`).
     segment_end_s: f64,
 }
 
-impl<const L: usize> LaneSystem<3, L> for LaneLoop<L> {
+impl<B, const N: usize, const L: usize> LaneSystem<N, L> for LaneLoop<B, L>
+where
+    B: PlantLanes<N, L>,
+{
     #[inline]
-    fn rhs(&self, t: f64, x: &[[f64; L]; 3], dx: &mut [[f64; L]; 3]) {
+    fn rhs(&self, t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
         let mut f = [0.0; L];
         let mut df = [0.0; L];
         let rate = self
@@ -196,68 +207,109 @@ impl<const L: usize> LaneSystem<3, L> for LaneLoop<L> {
 }
 
 /// One lane's scenario parts.
-struct Lane<'a> {
+struct Lane<'a, P> {
     prepared: &'a PreparedScenario,
     index: usize,
-    plants: &'a [PlantPhase<PaperModel>],
+    plants: &'a [PlantPhase<P>],
     disturbance: &'a Disturbance,
 }
 
-/// A lockstep batch of `1..=LANES` compatible lanes (padded with copies of the first).
+/// A lockstep batch of `1..=LANES` compatible lanes: of the paper or the two-chamber model.
 fn batch(
     chunk: &[(&PreparedScenario, usize)],
     needs: MetricNeeds,
 ) -> Vec<Result<ClassifiedRun, SimError>> {
+    match chunk[0].0.plants() {
+        ScenarioPlants::Paper(_) => batch_of::<PaperLanes<LANES>, 3>(chunk, needs, |p| {
+            match p.plants() {
+                ScenarioPlants::Paper(plants) => Some(plants),
+                ScenarioPlants::TwoChamber(_) => None,
+            }
+        }),
+        ScenarioPlants::TwoChamber(_) => {
+            batch_of::<TwoChamberLanes<LANES>, 6>(chunk, needs, |p| match p.plants() {
+                ScenarioPlants::TwoChamber(plants) => Some(plants),
+                ScenarioPlants::Paper(_) => None,
+            })
+        }
+    }
+}
+
+/// Every lane of `chunk` on the scalar path.
+fn lane_by_lane(
+    chunk: &[(&PreparedScenario, usize)],
+    needs: MetricNeeds,
+) -> Vec<Result<ClassifiedRun, SimError>> {
+    chunk
+        .iter()
+        .map(|(p, i)| run_classified_prepared(p, *i, needs))
+        .collect()
+}
+
+/// A lockstep batch over lanes `B` (padded with copies of the first lane); `phases` gives a
+/// lane's plant schedule (`Some` for every lane: checked by `compatible`).
+fn batch_of<B, const N: usize>(
+    chunk: &[(&PreparedScenario, usize)],
+    needs: MetricNeeds,
+    phases: impl Fn(&PreparedScenario) -> Option<&[PlantPhase<B::Model>]>,
+) -> Vec<Result<ClassifiedRun, SimError>>
+where
+    B: PlantLanes<N, LANES>,
+{
     const L: usize = LANES;
-    let lane = |j: usize| {
+    let mut lanes: Vec<Lane<'_, B::Model>> = Vec::with_capacity(L);
+    for j in 0..L {
         let (p, index) = chunk[j.min(chunk.len() - 1)];
-        let ScenarioPlants::Paper(plants) = p.plants() else {
-            unreachable!("checked by `compatible`")
+        let Some(plants) = phases(p) else {
+            return lane_by_lane(chunk, needs);
         };
-        Lane {
+        lanes.push(Lane {
             prepared: p,
             index,
             plants,
             disturbance: p.disturbance(),
-        }
-    };
-    let lanes: [Lane<'_>; L] = core::array::from_fn(lane);
+        });
+    }
     let first = lanes[0].prepared;
     let config = *first.run_config();
     let reference = first.reference();
-    let steps = core::array::from_fn(|i| {
-        lanes[i]
-            .disturbance
-            .single_step()
-            .expect("checked by `compatible`")
-    });
+    let mut steps = [(0.0, 0.0, 0.0); L];
+    for (step, lane) in steps.iter_mut().zip(&lanes) {
+        match lane.disturbance.single_step() {
+            Some(s) => *step = s,
+            None => return lane_by_lane(chunk, needs),
+        }
+    }
+    let models: [B::Model; L] = core::array::from_fn(|i| lanes[i].plants[0].plant.clone());
+    let plants = match B::try_new(&models) {
+        Ok(plants) => plants,
+        // Lanes that cannot share a batch (different model structure).
+        Err(_) => return lane_by_lane(chunk, needs),
+    };
     let mut sys = LaneLoop {
-        plants: PaperLanes::new(&core::array::from_fn(|i| lanes[i].plants[0].plant)),
+        plants,
         load: LaneLoad::new(&steps),
         segment_end_s: f64::INFINITY,
     };
     let n = chunk.len();
-    let mut cores: Vec<LoopCore<ScenarioLaw, 3>> = Vec::with_capacity(n);
+    let mut cores: Vec<LoopCore<ScenarioLaw, N>> = Vec::with_capacity(n);
     let mut metrics = Vec::with_capacity(n);
     let mut watches = Vec::with_capacity(n);
-    let mut x = [[0.0; L]; 3];
+    let mut x = [[0.0; L]; N];
     for (i, l) in lanes.iter().enumerate() {
-        let x0: [f64; 3] = l.prepared.x0(l.plants);
-        for c in 0..3 {
+        let x0: [f64; N] = l.prepared.x0(l.plants);
+        for c in 0..N {
             x[c][i] = x0[c];
         }
         if i < n {
-            let law: ScenarioLaw = *l.prepared.law(l.index).expect("checked by `compatible`");
+            let Some(&law) = l.prepared.law(l.index) else {
+                return lane_by_lane(chunk, needs);
+            };
             match LoopCore::new(l.plants.len(), x0, l.prepared.sensing(), law, config) {
                 Ok(core) => cores.push(core),
                 // The configuration is the prepared scenario's, validated; no lane is batched
                 // if it were not.
-                Err(_) => {
-                    return chunk
-                        .iter()
-                        .map(|(p, i)| run_classified_prepared(p, *i, needs))
-                        .collect()
-                }
+                Err(_) => return lane_by_lane(chunk, needs),
             }
             let mut mc = *l.prepared.metrics_config();
             mc.needs = needs;
@@ -311,7 +363,8 @@ fn batch(
                 reference,
                 disturbance: lanes[i].disturbance,
             };
-            let record = cores[i].step_integrated(env, [x[0][i], x[1][i], x[2][i]], steps_taken, r);
+            let xi = core::array::from_fn(|c| x[c][i]);
+            let record = cores[i].step_integrated(env, xi, steps_taken, r);
             metrics[i].on_sample(&record);
             watches[i].on_sample(&record);
         }

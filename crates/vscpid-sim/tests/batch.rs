@@ -77,12 +77,33 @@ fn batched_runs_equal_single_runs_bit_for_bit() {
     check(&scenarios, MetricNeeds::CORE);
 }
 
+/// The two-chamber model in lockstep: every lane equals its scalar run bit for bit (drawn
+/// parameters, load instants, realistic sensing, a diverging lane).
+#[test]
+fn batched_two_chamber_runs_equal_single_runs_bit_for_bit() {
+    let two_chamber = |j: usize, load_time_s: f64| {
+        let mut s = variant(j, load_time_s);
+        s.plant.model = PlantModelKind::Twochamber;
+        s.duration_s = 0.3;
+        s.uncertainty.coulomb_friction = 0.5 + 0.1 * j as f64;
+        if j == 5 {
+            // An oil column far too stiff for 4 RK4 substeps at 10 kHz: the lane diverges.
+            s.plant.twochamber.bulk_modulus_pa = 1e15;
+        }
+        s
+    };
+    let scenarios: Vec<Scenario> = (0..11).map(|j| two_chamber(j, 0.15)).collect();
+    let failed = check(&scenarios, MetricNeeds::ALL);
+    assert!(failed >= 1, "the diverging lane must be covered");
+    assert!(failed < scenarios.len());
+    let scenarios: Vec<Scenario> = (0..LANES)
+        .map(|j| two_chamber(j, 0.1 + 0.01 * j as f64))
+        .collect();
+    check(&scenarios, MetricNeeds::CORE);
+}
+
 #[test]
 fn unsupported_scenarios_say_why_and_still_agree() {
-    let mut s = variant(2, 0.2);
-    s.plant.model = PlantModelKind::Twochamber;
-    let p = PreparedScenario::new(&s).unwrap();
-    assert!(lockstep_unsupported(&p).unwrap().contains("two-chamber"));
     let mut ideal = variant(3, 0.2);
     ideal.disturbance = vec![DisturbanceSpec::LoadStep {
         time_s: 0.2,
@@ -90,13 +111,27 @@ fn unsupported_scenarios_say_why_and_still_agree() {
         ramp_s: 0.0,
     }];
     let q = PreparedScenario::new(&ideal).unwrap();
-    assert!(lockstep_unsupported(&q).is_some());
-    // Mixed with batchable lanes: everything falls back, with the same results.
+    assert!(lockstep_unsupported(&q).unwrap().contains("load"));
+    let mut s = variant(2, 0.2);
+    s.plant.model = PlantModelKind::Twochamber;
+    let p = PreparedScenario::new(&s).unwrap();
+    assert_eq!(lockstep_unsupported(&p), None);
+    // Two-chamber lanes of different structure (end stops off in one) cannot share a batch.
+    let mut t = s.clone();
+    t.plant.twochamber.end_stops = false;
+    let t = PreparedScenario::new(&t).unwrap();
     let r = PreparedScenario::new(&variant(4, 0.2)).unwrap();
-    let lanes = [(&p, 0), (&q, 1), (&r, 2), (&r, 0)];
-    let got = run_lockstep(&lanes, MetricNeeds::CORE);
-    for ((p, i), got) in lanes.iter().zip(&got) {
-        let want = run_classified_prepared(p, *i, MetricNeeds::CORE);
-        assert_eq!(format!("{got:?}"), format!("{want:?}"));
+    // Mixed models, an unsupported load, mixed structures: everything falls back, with the
+    // same results.
+    for lanes in [
+        vec![(&p, 0), (&q, 1), (&r, 2), (&r, 0)],
+        vec![(&p, 0), (&r, 1)],
+        vec![(&p, 0), (&t, 1), (&p, 2)],
+    ] {
+        let got = run_lockstep(&lanes, MetricNeeds::CORE);
+        for ((p, i), got) in lanes.iter().zip(&got) {
+            let want = run_classified_prepared(p, *i, MetricNeeds::CORE);
+            assert_eq!(format!("{got:?}"), format!("{want:?}"));
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! RK4 substeps and model fidelity; `--scenario FILE` times one scenario file (used by
 //! `bench/compare_scipy.py` and `bench/compare.py`), alone and as 8 copies in a lockstep batch
 //! (`vscpid_sim::batch`). The default output also compares scalar and batched per-run times of
-//! both models (the two-chamber model is not batched; the table says so).
+//! both models.
 //!
 //! Figures are, where Linux provides it, the thread's CPU time (`/proc/thread-self/schedstat`:
 //! time spent descheduled on a loaded machine is not counted) averaged over batches of at least

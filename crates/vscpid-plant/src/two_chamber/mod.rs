@@ -28,7 +28,9 @@ pub const PRESSURE_FLOOR_BAND_PA: f64 = 1.0e4;
 /// finite for any finite state.
 pub const MIN_VOLUME_FRACTION_OF_DEAD: f64 = 0.5;
 
+mod lanes;
 mod spec;
+pub use lanes::TwoChamberLanes;
 pub use spec::{TwoChamberParams, TwoChamberSpec, ValveDynamics};
 
 /// The two-chamber model. States `[y, y', p1, p2, xv, xv']`.
@@ -70,13 +72,24 @@ struct Constants {
     stribeck_skip: f64,
 }
 
+/// The liquid flows of one right-hand side (m³/s): valve `Q1` into chamber 1 and `Q2` out of
+/// chamber 2, internal leakage `QLi` (1 → 2), external leakage `QLe1`, `QLe2`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ChamberFlows {
+    pub(crate) q1: f64,
+    pub(crate) q2: f64,
+    pub(crate) qli: f64,
+    pub(crate) qle1: f64,
+    pub(crate) qle2: f64,
+}
+
 /// `|x|` from which every `tanh` in use returns `±1` exactly (glibc's own cut-off; the true
 /// value differs from 1 by less than 2^-60 there).
-const TANH_SATURATED: f64 = 22.0;
+pub(crate) const TANH_SATURATED: f64 = 22.0;
 
 /// `tanh(x)`, without the libm call where the result is `±1` exactly.
 #[inline]
-fn tanh_fast(x: f64) -> f64 {
+pub(crate) fn tanh_fast(x: f64) -> f64 {
     if x.abs() >= TANH_SATURATED {
         1.0f64.copysign(x)
     } else {
@@ -370,6 +383,35 @@ impl TwoChamberModel {
         )
     }
 
+    /// `(s1', s2')` (Pa/s) at state `x` with chamber pressures `p`, volumes `v` (m³) and the
+    /// liquid flows `f`: oil mass `m = ρ0 V e^{s/βe}` with inflowing liquid at
+    /// `ρ(p) = ρ0 e^{p/βe}` gives `s' = βe/V (e^{(p−s)/βe} Q_net − V')`. Where `p = s` (no
+    /// cavitation, always with the floor off) the factor is 1 and the form is the textbook
+    /// `p' = βe/V (Q_net − V')`.
+    #[inline]
+    pub(crate) fn oil_state_rates(
+        &self,
+        x: &[f64; 6],
+        (p1, p2): (f64, f64),
+        (v1, v2): (f64, f64),
+        f: &ChamberFlows,
+    ) -> (f64, f64) {
+        let s = &self.params.spec;
+        let v = x[1];
+        let (a1, a2, be) = (s.cap_area_m2, s.rod_side_area_m2, s.bulk_modulus_pa);
+        let ds1 = if p1 == x[2] {
+            be / v1 * (f.q1 - a1 * v - f.qli - f.qle1)
+        } else {
+            be / v1 * (((p1 - x[2]) / be).exp() * (f.q1 - f.qli - f.qle1) - a1 * v)
+        };
+        let ds2 = if p2 == x[3] {
+            be / v2 * (-f.q2 + a2 * v + f.qli - f.qle2)
+        } else {
+            be / v2 * (((p2 - x[3]) / be).exp() * (-f.q2 + f.qli - f.qle2) + a2 * v)
+        };
+        (ds1, ds2)
+    }
+
     /// Load pressure of eq. (1) for spool `xv`: `p1 - n p2` (`xv >= 0`), `p2 - p1/n` (`xv < 0`).
     #[inline]
     pub fn load_pressure_pa(&self, xv: f64, p1: f64, p2: f64) -> f64 {
@@ -455,20 +497,14 @@ impl Plant<6> for TwoChamberModel {
         let qle1 = s.external_leakage_m3_per_s_pa * p1;
         let qle2 = s.external_leakage_m3_per_s_pa * p2;
         let (v1, v2) = self.chamber_volumes_m3(y);
-        let (a1, a2, be) = (s.cap_area_m2, s.rod_side_area_m2, s.bulk_modulus_pa);
-        // Oil mass `m = ρ0 V e^{s/βe}` with inflowing liquid at `ρ(p) = ρ0 e^{p/βe}`:
-        // `s' = βe/V (e^{(p−s)/βe} Q_net − V')`. Where `p = s` (no cavitation, always with the
-        // floor off) the factor is 1 and the form below is the textbook `p' = βe/V (Q_net − V')`.
-        dx[2] = if p1 == x[2] {
-            be / v1 * (q1 - a1 * v - qli - qle1)
-        } else {
-            be / v1 * (((p1 - x[2]) / be).exp() * (q1 - qli - qle1) - a1 * v)
+        let flows = ChamberFlows {
+            q1,
+            q2,
+            qli,
+            qle1,
+            qle2,
         };
-        dx[3] = if p2 == x[3] {
-            be / v2 * (-q2 + a2 * v + qli - qle2)
-        } else {
-            be / v2 * (((p2 - x[3]) / be).exp() * (-q2 + qli - qle2) + a2 * v)
-        };
+        (dx[2], dx[3]) = self.oil_state_rates(x, (p1, p2), (v1, v2), &flows);
         dx[0] = v;
         dx[1] = self.acceleration_m_s2(x, input);
         dx[4] = dxv;

@@ -1,0 +1,564 @@
+//! The two-chamber model for `L` independent parameter sets at once, in structure-of-arrays
+//! form: [`TwoChamberLanes`].
+//!
+//! A batched study advances `L` runs in lockstep. Each lane has its own [`TwoChamberModel`]
+//! (its own drawn `βe`, `ps`, `M`, friction, …), held spool command and load; the lanes share
+//! the model's *structure* (valve dynamics kind, spool saturation, pressure floor, laminar
+//! orifice, variable volumes, end stops on or off), so the switches are decided once per call.
+//!
+//! One right-hand side is three passes over the lanes:
+//! 1. branch-free `[f64; L]` arithmetic (the compiler vectorises it; branches are selects):
+//!    spool dynamics, chamber pressures, orifice flows, leakage, volumes, the oil-state rates
+//!    without cavitation, the end-stop force, the friction's `(v/vs)²` and `v/v_eps`;
+//! 2. per lane, what needs libm or is rare: the friction level and its `tanh` (the same skips as
+//!    the scalar model), and, in a lane where a chamber cavitates or a pressure difference is
+//!    beyond the orifice's square-safe range, the scalar model's own flow and oil-rate code;
+//! 3. the acceleration (vectorised).
+//!
+//! **Same bits.** Every lane performs the operations of [`TwoChamberModel`]'s
+//! `Plant::derivatives` in the same order (the selects pick the value the scalar branch would
+//! compute; the scalar code is called itself where it takes a rare branch). A test compares
+//! every lane with the scalar model bit for bit over random states in every regime.
+
+#[cfg(not(feature = "std"))]
+use crate::math::FloatExt;
+use crate::lanes::PlantLanes;
+use crate::orifice::SQUARE_SAFE_PA;
+
+use super::{
+    tanh_fast, ChamberFlows, TwoChamberModel, ValveDynamics, PRESSURE_FLOOR_BAND_PA,
+};
+
+/// The valve dynamics kind shared by the lanes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum SpoolKind {
+    None,
+    FirstOrder,
+    SecondOrder,
+}
+
+fn spool_kind(d: &ValveDynamics) -> SpoolKind {
+    match d {
+        ValveDynamics::None => SpoolKind::None,
+        ValveDynamics::FirstOrder { .. } => SpoolKind::FirstOrder,
+        ValveDynamics::SecondOrder { .. } => SpoolKind::SecondOrder,
+    }
+}
+
+/// The structural switches of a model (equal in every lane of a batch).
+fn structure(m: &TwoChamberModel) -> (SpoolKind, [bool; 5]) {
+    let s = &m.params.spec;
+    (
+        spool_kind(&s.valve_dynamics),
+        [
+            s.spool_saturation,
+            s.pressure_floor,
+            s.laminar_pressure_pa > 0.0,
+            s.variable_volumes,
+            s.end_stops,
+        ],
+    )
+}
+
+/// `f64::clamp`'s arithmetic without its `min <= max` assertion (validated: `xmax > 0`), so
+/// the lane loop stays branch-free; NaN passes through, as with `clamp`.
+#[inline(always)]
+fn clamp_sym(v: f64, xmax: f64) -> f64 {
+    let mut r = v;
+    if r < -xmax {
+        r = -xmax;
+    }
+    if r > xmax {
+        r = xmax;
+    }
+    r
+}
+
+/// `L` two-chamber models evaluated together (see the module docs).
+#[derive(Clone, Debug)]
+pub struct TwoChamberLanes<const L: usize> {
+    models: [TwoChamberModel; L],
+    spool_kind: SpoolKind,
+    saturation: bool,
+    floor_on: bool,
+    laminar: bool,
+    variable_volumes: bool,
+    end_stops: bool,
+    /// The held command after the saturation, per lane.
+    command: [f64; L],
+    tau: [f64; L],
+    w: [f64; L],
+    w_sq: [f64; L],
+    two_zeta_w: [f64; L],
+    xmax: [f64; L],
+    floor: [f64; L],
+    ps: [f64; L],
+    pt: [f64; L],
+    pl: [f64; L],
+    pl2: [f64; L],
+    ko: [f64; L],
+    cdw: [f64; L],
+    kli: [f64; L],
+    kle: [f64; L],
+    cap_v: [f64; L],
+    rod_v: [f64; L],
+    a1: [f64; L],
+    a2: [f64; L],
+    freeze: [f64; L],
+    min_v1: [f64; L],
+    min_v2: [f64; L],
+    be: [f64; L],
+    vs: [f64; L],
+    eps: [f64; L],
+    visc: [f64; L],
+    fc: [f64; L],
+    rise: [f64; L],
+    skip: [f64; L],
+    half: [f64; L],
+    k_end: [f64; L],
+    c_end: [f64; L],
+    stiff: [f64; L],
+    mass: [f64; L],
+}
+
+impl<const L: usize> TwoChamberLanes<L> {
+    /// The lanes of `models` (spool command 0), or `None` when their structure differs.
+    pub fn new(models: &[TwoChamberModel; L]) -> Option<Self> {
+        let (kind, flags) = structure(&models[0]);
+        if models.iter().any(|m| structure(m) != (kind, flags)) {
+            return None;
+        }
+        let spec = |i: usize| models[i].params.spec;
+        let c = |i: usize| models[i].c;
+        let tau = core::array::from_fn(|i| match spec(i).valve_dynamics {
+            ValveDynamics::FirstOrder { time_constant_s } => time_constant_s,
+            _ => 1.0,
+        });
+        let w = core::array::from_fn(|i| match spec(i).valve_dynamics {
+            ValveDynamics::SecondOrder {
+                natural_frequency_rad_s,
+                ..
+            } => natural_frequency_rad_s,
+            _ => 0.0,
+        });
+        let mut lanes = Self {
+            models: *models,
+            spool_kind: kind,
+            saturation: flags[0],
+            floor_on: flags[1],
+            laminar: flags[2],
+            variable_volumes: flags[3],
+            end_stops: flags[4],
+            command: [0.0; L],
+            tau,
+            w,
+            w_sq: core::array::from_fn(|i| c(i).w_sq),
+            two_zeta_w: core::array::from_fn(|i| c(i).two_zeta_w),
+            xmax: core::array::from_fn(|i| spec(i).spool_stroke_m),
+            floor: core::array::from_fn(|i| spec(i).pressure_floor_pa),
+            ps: core::array::from_fn(|i| spec(i).supply_pressure_pa),
+            pt: core::array::from_fn(|i| spec(i).tank_pressure_pa),
+            pl: core::array::from_fn(|i| spec(i).laminar_pressure_pa),
+            pl2: core::array::from_fn(|i| c(i).laminar_sq),
+            ko: core::array::from_fn(|i| c(i).orifice_k),
+            cdw: core::array::from_fn(|i| c(i).cdw),
+            kli: core::array::from_fn(|i| spec(i).internal_leakage_m3_per_s_pa),
+            kle: core::array::from_fn(|i| spec(i).external_leakage_m3_per_s_pa),
+            cap_v: core::array::from_fn(|i| spec(i).cap_volume_m3),
+            rod_v: core::array::from_fn(|i| spec(i).rod_side_volume_m3),
+            a1: core::array::from_fn(|i| spec(i).cap_area_m2),
+            a2: core::array::from_fn(|i| spec(i).rod_side_area_m2),
+            freeze: core::array::from_fn(|i| spec(i).volume_freeze_position_m),
+            min_v1: core::array::from_fn(|i| c(i).min_v1),
+            min_v2: core::array::from_fn(|i| c(i).min_v2),
+            be: core::array::from_fn(|i| spec(i).bulk_modulus_pa),
+            vs: core::array::from_fn(|i| spec(i).stribeck_velocity_m_s),
+            eps: core::array::from_fn(|i| spec(i).friction_smoothing_velocity_m_s),
+            visc: core::array::from_fn(|i| spec(i).viscous_damping_n_s_per_m),
+            fc: core::array::from_fn(|i| spec(i).coulomb_friction_n),
+            rise: core::array::from_fn(|i| c(i).stribeck_rise_n),
+            skip: core::array::from_fn(|i| c(i).stribeck_skip),
+            half: core::array::from_fn(|i| c(i).half_stroke_m),
+            k_end: core::array::from_fn(|i| spec(i).end_stop_stiffness_n_per_m),
+            c_end: core::array::from_fn(|i| spec(i).end_stop_damping_n_s_per_m),
+            stiff: core::array::from_fn(|i| spec(i).stiffness_n_per_m),
+            mass: core::array::from_fn(|i| spec(i).mass_kg),
+        };
+        lanes.hold_spool(&[0.0; L]);
+        Some(lanes)
+    }
+
+    /// The model of each lane.
+    pub fn models(&self) -> &[TwoChamberModel; L] {
+        &self.models
+    }
+
+    /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
+    pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
+        for (i, &u) in spool_m.iter().enumerate() {
+            self.command[i] = self.models[i].limit(u);
+        }
+    }
+
+    /// `dx = f(x)` of every lane under the held spool commands with load force `load_n[i]` (N):
+    /// `Plant::derivatives` of each lane's model (the model does not use the load's rate).
+    #[inline]
+    pub fn derivatives(&self, x: &[[f64; L]; 6], load_n: &[f64; L], dx: &mut [[f64; L]; 6]) {
+        let band = PRESSURE_FLOOR_BAND_PA;
+        let mut xv = [0.0; L];
+        let mut p1 = [0.0; L];
+        let mut p2 = [0.0; L];
+        let mut v1 = [0.0; L];
+        let mut v2 = [0.0; L];
+        let mut qli = [0.0; L];
+        let mut qle1 = [0.0; L];
+        let mut qle2 = [0.0; L];
+        let mut st = [0.0; L];
+        let mut z = [0.0; L];
+        let mut es = [0.0; L];
+
+        // Pass 1a: the spool.
+        let sat = self.saturation;
+        match self.spool_kind {
+            SpoolKind::None => {
+                xv = self.command;
+                dx[4] = [0.0; L];
+                dx[5] = [0.0; L];
+            }
+            SpoolKind::FirstOrder => {
+                for i in 0..L {
+                    let x4 = x[4][i];
+                    dx[4][i] = (self.command[i] - x4) / self.tau[i];
+                    dx[5][i] = 0.0;
+                    xv[i] = if sat { clamp_sym(x4, self.xmax[i]) } else { x4 };
+                }
+            }
+            SpoolKind::SecondOrder => {
+                for i in 0..L {
+                    let (x4, x5, xmax) = (x[4][i], x[5][i], self.xmax[i]);
+                    let accel = self.w_sq[i] * (self.command[i] - x4) - self.two_zeta_w[i] * x5;
+                    let up = sat && x4 >= xmax && x5 > 0.0;
+                    let down = sat && x4 <= -xmax && x5 < 0.0;
+                    let held = -self.w[i] * x5;
+                    let up_rate = held + accel.min(0.0);
+                    let down_rate = held + accel.max(0.0);
+                    dx[4][i] = if up || down { 0.0 } else { x5 };
+                    dx[5][i] = if up {
+                        up_rate
+                    } else if down {
+                        down_rate
+                    } else {
+                        accel
+                    };
+                    xv[i] = if sat { clamp_sym(x4, xmax) } else { x4 };
+                }
+            }
+        }
+
+        // Pass 1b: chamber pressures (`TwoChamberModel::chamber_pressure_pa`, its branches as
+        // selects).
+        let floor_on = self.floor_on;
+        for i in 0..L {
+            let floor = self.floor[i];
+            let pressure = |s: f64| {
+                let above = s - floor;
+                let u = 0.5 * (above / band + 1.0);
+                let blend = floor + band * u * u * u * (2.0 - u);
+                if !floor_on || above >= band {
+                    s
+                } else if above <= -band {
+                    floor
+                } else {
+                    blend
+                }
+            };
+            p1[i] = pressure(x[2][i]);
+            p2[i] = pressure(x[3][i]);
+        }
+
+        // Pass 1c: valve flows (`TwoChamberModel::valve_flows_m3_s` with
+        // `orifice::signed_root_with`; where the scalar code takes `hypot`, pass 2 redoes it).
+        let mut q1 = [0.0; L];
+        let mut q2 = [0.0; L];
+        let mut dpa = [0.0; L];
+        let mut dpb = [0.0; L];
+        for i in 0..L {
+            let extend = xv[i] >= 0.0;
+            let (ps, pt) = (self.ps[i], self.pt[i]);
+            dpa[i] = if extend { ps - p1[i] } else { p1[i] - pt };
+            dpb[i] = if extend { p2[i] - pt } else { ps - p2[i] };
+        }
+        if self.laminar {
+            for i in 0..L {
+                let (pl2, ko) = (self.pl2[i], self.ko[i]);
+                let k = self.cdw[i] * xv[i];
+                let (da, db) = (dpa[i], dpb[i]);
+                let ra = (pl2 + da * da).sqrt();
+                let rb = (pl2 + db * db).sqrt();
+                let sa = ko * da / ra.sqrt();
+                let sb = ko * db / rb.sqrt();
+                q1[i] = k * if ra == 0.0 { 0.0 } else { sa };
+                q2[i] = k * if rb == 0.0 { 0.0 } else { sb };
+            }
+        } else {
+            for i in 0..L {
+                let (ko, k) = (self.ko[i], self.cdw[i] * xv[i]);
+                let (da, db) = (dpa[i], dpb[i]);
+                q1[i] = k * (ko * da.signum() * da.abs().sqrt());
+                q2[i] = k * (ko * db.signum() * db.abs().sqrt());
+            }
+        }
+
+        // Pass 1d: leakage, volumes (`TwoChamberModel::chamber_volumes_m3`), the oil-state
+        // rates where `p = s` (`TwoChamberModel::oil_state_rates`; pass 2 redoes the others),
+        // end stops (`TwoChamberModel::end_stop_force_n`) and the friction's arguments.
+        let (variable, ends) = (self.variable_volumes, self.end_stops);
+        for i in 0..L {
+            let (y, v) = (x[0][i], x[1][i]);
+            let (pa, pb) = (p1[i], p2[i]);
+            let li = self.kli[i] * (pa - pb);
+            let le1 = self.kle[i] * pa;
+            let le2 = self.kle[i] * pb;
+            let yv = if variable { y } else { self.freeze[i] };
+            let va = (self.cap_v[i] + self.a1[i] * yv).max(self.min_v1[i]);
+            let vb = (self.rod_v[i] - self.a2[i] * yv).max(self.min_v2[i]);
+            let be = self.be[i];
+            dx[2][i] = be / va * (q1[i] - self.a1[i] * v - li - le1);
+            dx[3][i] = be / vb * (-q2[i] + self.a2[i] * v + li - le2);
+            let half = self.half[i];
+            let (ke, ce) = (self.k_end[i], self.c_end[i]);
+            let beyond_up = -(ke * (y - half) + ce * v).max(0.0);
+            let beyond_down = (ke * (-half - y) - ce * v).max(0.0);
+            es[i] = if !ends {
+                0.0
+            } else if y > half {
+                beyond_up
+            } else if y < -half {
+                beyond_down
+            } else {
+                0.0
+            };
+            st[i] = (v / self.vs[i]).powi(2);
+            z[i] = v / self.eps[i];
+            (v1[i], v2[i]) = (va, vb);
+            (qli[i], qle1[i], qle2[i]) = (li, le1, le2);
+        }
+
+        // Pass 2: friction (libm where the scalar model calls it) and the rarer branches.
+        let mut fr = [0.0; L];
+        for i in 0..L {
+            let level = if st[i] > self.skip[i] {
+                self.fc[i]
+            } else {
+                self.fc[i] + self.rise[i] * (-st[i]).exp()
+            };
+            fr[i] = self.visc[i] * x[1][i] + level * tanh_fast(z[i]);
+            let square_safe = self.pl[i] <= SQUARE_SAFE_PA
+                && dpa[i].abs() <= SQUARE_SAFE_PA
+                && dpb[i].abs() <= SQUARE_SAFE_PA;
+            let (q1, q2) = if !self.laminar || square_safe {
+                (q1[i], q2[i])
+            } else {
+                self.models[i].valve_flows_m3_s(xv[i], p1[i], p2[i])
+            };
+            let exact = self.laminar && !square_safe;
+            if exact || p1[i] != x[2][i] || p2[i] != x[3][i] {
+                let xi = [x[0][i], x[1][i], x[2][i], x[3][i], x[4][i], x[5][i]];
+                let flows = ChamberFlows {
+                    q1,
+                    q2,
+                    qli: qli[i],
+                    qle1: qle1[i],
+                    qle2: qle2[i],
+                };
+                (dx[2][i], dx[3][i]) =
+                    self.models[i].oil_state_rates(&xi, (p1[i], p2[i]), (v1[i], v2[i]), &flows);
+            }
+        }
+
+        // Pass 3: `TwoChamberModel::acceleration_m_s2`.
+        for i in 0..L {
+            let (y, v) = (x[0][i], x[1][i]);
+            let force = p1[i] * self.a1[i] - p2[i] * self.a2[i] - fr[i] - self.stiff[i] * y
+                - load_n[i]
+                + es[i];
+            dx[0][i] = v;
+            dx[1][i] = force / self.mass[i];
+        }
+    }
+}
+
+impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
+    type Model = TwoChamberModel;
+
+    /// Models of the same structure can share a batch.
+    fn try_new(models: &[TwoChamberModel; L]) -> Result<Self, &'static str> {
+        Self::new(models).ok_or(
+            "two-chamber models of different structure (valve dynamics, saturation, pressure \
+             floor, laminar orifice, variable volumes or end stops)",
+        )
+    }
+
+    fn models(&self) -> &[TwoChamberModel; L] {
+        TwoChamberLanes::models(self)
+    }
+
+    fn hold_spool(&mut self, spool_m: &[f64; L]) {
+        TwoChamberLanes::hold_spool(self, spool_m);
+    }
+
+    fn derivatives(
+        &self,
+        x: &[[f64; L]; 6],
+        load_n: &[f64; L],
+        _load_rate: Option<&[f64; L]>,
+        dx: &mut [[f64; L]; 6],
+    ) {
+        TwoChamberLanes::derivatives(self, x, load_n, dx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Plant, PlantInput, TwoChamberParams, TwoChamberSpec};
+
+    /// A small deterministic generator (xorshift) for test inputs.
+    fn next(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn models<const L: usize>(base: TwoChamberSpec) -> [TwoChamberModel; L] {
+        core::array::from_fn(|i| {
+            let f = 0.6 + i as f64 * 0.15;
+            let spec = TwoChamberSpec {
+                bulk_modulus_pa: 1.4e9 * f,
+                mass_kg: 100.0 / f,
+                supply_pressure_pa: 7e6 * (0.9 + 0.05 * i as f64),
+                coulomb_friction_n: base.coulomb_friction_n * f,
+                static_friction_n: base.static_friction_n * f,
+                internal_leakage_m3_per_s_pa: base.internal_leakage_m3_per_s_pa * f,
+                external_leakage_m3_per_s_pa: 1e-14 * i as f64,
+                ..base
+            };
+            TwoChamberModel::new(TwoChamberParams::try_new(spec).unwrap())
+        })
+    }
+
+    /// Every lane equals the scalar model bit for bit, for every structure of the model and
+    /// states in every regime: both spool directions and at the stroke limit, cavitation and
+    /// the pressure floor's band, both end stops, the friction near and far from `v = 0`,
+    /// pressure differences past the orifice's square-safe range, NaN.
+    #[test]
+    fn every_lane_matches_the_scalar_model_bit_for_bit() {
+        const L: usize = 5;
+        let bases = [
+            TwoChamberSpec::paper_defaults(),
+            TwoChamberSpec::all_effects_off(),
+            TwoChamberSpec {
+                valve_dynamics: ValveDynamics::FirstOrder {
+                    time_constant_s: 2e-3,
+                },
+                tank_pressure_pa: 2e5,
+                pressure_floor_pa: -5e4,
+                ..TwoChamberSpec::paper_defaults()
+            },
+            TwoChamberSpec {
+                spool_saturation: false,
+                variable_volumes: false,
+                laminar_pressure_pa: 0.0,
+                ..TwoChamberSpec::paper_defaults()
+            },
+            TwoChamberSpec {
+                valve_dynamics: ValveDynamics::None,
+                end_stops: false,
+                ..TwoChamberSpec::paper_defaults()
+            },
+        ];
+        let mut rng = 0x9e37_79b9_7f4a_7c15_u64;
+        for (b, base) in bases.into_iter().enumerate() {
+            let models: [TwoChamberModel; L] = models(base);
+            let mut lanes = TwoChamberLanes::new(&models).unwrap();
+            for case in 0..20_000 {
+                let mut x = [[0.0; L]; 6];
+                let mut spool = [0.0; L];
+                let mut load = [0.0; L];
+                for i in 0..L {
+                    let r = |rng: &mut u64, span: f64| (next(rng) - 0.5) * span;
+                    x[0][i] = r(&mut rng, 0.25); // past both end stops (±0.09 m)
+                    x[1][i] = match case % 4 {
+                        0 => r(&mut rng, 0.02), // the Stribeck and tanh range
+                        1 => r(&mut rng, 2e-4),
+                        _ => r(&mut rng, 2.0),
+                    };
+                    // Oil states around the floor's band, in cavitation and up to past ps.
+                    x[2][i] = match case % 5 {
+                        0 => r(&mut rng, 4e4),
+                        1 => -r(&mut rng, 1e6).abs(),
+                        _ => r(&mut rng, 2e7),
+                    };
+                    x[3][i] = match case % 3 {
+                        0 => r(&mut rng, 4e4) - 5e4,
+                        _ => r(&mut rng, 2e7),
+                    };
+                    x[4][i] = r(&mut rng, 5e-3); // past the spool stroke (±2 mm)
+                    x[5][i] = r(&mut rng, 2.0);
+                    spool[i] = match case % 7 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        2 => r(&mut rng, 1e-2),
+                        _ => r(&mut rng, 3e-3),
+                    };
+                    load[i] = (next(&mut rng) - 0.3) * 2e4;
+                }
+                if case % 11 == 0 {
+                    x[2][case % L] = 1e160; // past the orifice's square-safe range
+                }
+                if case % 13 == 0 {
+                    x[(case / 13) % 6][(case + 1) % L] = f64::NAN;
+                }
+                if case % 17 == 0 {
+                    x[1][(case + 2) % L] = f64::INFINITY;
+                }
+                lanes.hold_spool(&spool);
+                let mut dx = [[0.0; L]; 6];
+                lanes.derivatives(&x, &load, &mut dx);
+                for i in 0..L {
+                    let input = PlantInput {
+                        spool_command_m: spool[i],
+                        load_force_n: load[i],
+                        load_force_rate_n_per_s: 0.0,
+                    };
+                    let xi = core::array::from_fn(|c| x[c][i]);
+                    let mut want = [0.0; 6];
+                    models[i].derivatives(0.0, &xi, &input, &mut want);
+                    for c in 0..6 {
+                        let got = dx[c][i];
+                        assert!(
+                            got.to_bits() == want[c].to_bits()
+                                || (got.is_nan() && want[c].is_nan()),
+                            "base {b} case {case} lane {i} component {c}: {got:e} vs {:e} \
+                             (x = {xi:?})",
+                            want[c]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_of_different_structure_are_refused() {
+        let a = TwoChamberModel::new(TwoChamberParams::try_new(TwoChamberSpec::default()).unwrap());
+        let spec = TwoChamberSpec {
+            end_stops: false,
+            ..TwoChamberSpec::default()
+        };
+        let b = TwoChamberModel::new(TwoChamberParams::try_new(spec).unwrap());
+        assert!(TwoChamberLanes::new(&[a, a]).is_some());
+        assert!(TwoChamberLanes::new(&[a, b]).is_none());
+    }
+}
