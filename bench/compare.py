@@ -229,8 +229,9 @@ def c_loop(tmp, args, flags, tag):
     return np.fromfile(traj, dtype=np.float64), rec["best_run_s"]
 
 
-def numba_loop(args):
-    """The same loop in Python under numba @njit (compiled once, then timed)."""
+def numba_model():
+    """The paper model's right-hand side under numba @njit, `rhs(t, seg, x, u, dx)`, and the
+    controller's constants."""
     from numba import njit
 
     n = cs.N
@@ -285,6 +286,15 @@ def numba_loop(args):
         dx[2] = (-g * kc * K * x[0] - (g * kc * B + g * a * a + kom) * x[1]
                  - (g * kc * M + bom) * x[2] + g * a * kq * u - g * kc * fl - dfl / M)
 
+    return rhs, (AMP, FREQ, KP, KD, L1, L2, H)
+
+
+def numba_loop(args):
+    """The same loop in Python under numba @njit (compiled once, then timed)."""
+    from numba import njit
+
+    rhs, (AMP, FREQ, KP, KD, L1, L2, H) = numba_model()
+
     @njit(cache=False)
     def run(rate, substeps, last, ys):
         ts = 1.0 / rate
@@ -338,6 +348,120 @@ def numba_loop(args):
     return ys.copy(), best
 
 
+# Explicit Runge-Kutta methods for `--integrators`: (name, A, b, c); Butcher (2016),
+# *Numerical Methods for Ordinary Differential Equations*, and Hairer, Norsett & Wanner,
+# *Solving ODEs I*, Table II.1.1 (RK4), II.5.2 (Dormand-Prince 5); SSPRK3 is Shu & Osher's.
+def _tableaus():
+    dp = [[0] * 6 for _ in range(6)]
+    dp[1][:1] = [1 / 5]
+    dp[2][:2] = [3 / 40, 9 / 40]
+    dp[3][:3] = [44 / 45, -56 / 15, 32 / 9]
+    dp[4][:4] = [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729]
+    dp[5][:5] = [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656]
+    return [
+        ("Heun 3 (3 stages, order 3)", [[0, 0, 0], [1 / 3, 0, 0], [0, 2 / 3, 0]],
+         [1 / 4, 0, 3 / 4], [0, 1 / 3, 2 / 3]),
+        ("SSPRK3 (3 stages, order 3)", [[0, 0, 0], [1, 0, 0], [1 / 4, 1 / 4, 0]],
+         [1 / 6, 1 / 6, 2 / 3], [0, 1, 1 / 2]),
+        ("classic RK4 (4 stages, order 4)", [[0, 0, 0, 0], [1 / 2, 0, 0, 0], [0, 1 / 2, 0, 0],
+                                             [0, 0, 1, 0]],
+         [1 / 6, 1 / 3, 1 / 3, 1 / 6], [0, 1 / 2, 1 / 2, 1]),
+        ("Dormand-Prince 5 (6 stages, order 5)", dp,
+         [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84],
+         [0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1]),
+    ]
+
+
+def integrator_sweep(args):
+    """Equal accuracy: which fixed-step explicit RK method reaches the accuracy of vscpid's
+    4 RK4 substeps per sample with the fewest right-hand sides (numba, the same closed loop)."""
+    from numba import njit
+
+    rhs, (AMP, FREQ, KP, KD, L1, L2, H) = numba_model()
+
+    @njit(cache=False)
+    def run(a, b, c, substeps, rate, last, ys):
+        ts = 1.0 / rate
+        s = len(b)
+        x = np.zeros(3)
+        kk = np.zeros((s, 3))
+        tmp = np.zeros(3)
+        spool = 0.0
+        for k in range(last + 1):
+            t = k * ts
+            if k > 0:
+                t0 = (k - 1) * ts
+                tt = t0
+                for j in range(1, substeps + 1):
+                    tn = t if j == substeps else t0 + j * (t - t0) / substeps
+                    h = tn - tt
+                    for st in range(s):
+                        for i in range(3):
+                            acc = x[i]
+                            for q in range(st):
+                                acc += h * a[st, q] * kk[q, i]
+                            tmp[i] = acc
+                        rhs(tt + c[st] * h, t, tmp, spool, kk[st])
+                    for i in range(3):
+                        acc = 0.0
+                        for st in range(s):
+                            acc += b[st] * kk[st, i]
+                        x[i] += h * acc
+                    tt = tn
+            w = 2.0 * math.pi * FREQ
+            sn, cn = math.sin(w * t), math.cos(w * t)
+            e1 = x[0] - (0.0 + AMP * sn)
+            e2 = x[1] - AMP * w * cn
+            e3 = x[2] - (-AMP * w * w * sn)
+            sl = L1 * e1 + L2 * e2 + e3
+            sg = 1.0 if sl > 0.0 else (-1.0 if sl < 0.0 else 0.0)
+            v = -(KP * e1 + KD * e2) + -(H * sg)
+            u = 1e6 if v > 1e6 else (-1e6 if v < -1e6 else v)
+            spool = u * 1e-3
+            ys[k] = x[0]
+
+    last = max(0, math.ceil(args.duration * args.rate - 1e-9))
+    methods = [(n, np.array(a, float), np.array(b, float), np.array(c, float))
+               for n, a, b, c in _tableaus()]
+    _, a4, b4, c4 = methods[2]
+    ref = np.empty(last + 1)
+    run(a4, b4, c4, 256, args.rate, last, ref)
+    base = np.empty(last + 1)
+    run(a4, b4, c4, 4, args.rate, last, base)
+    target = float(np.max(np.abs(base - ref)))
+    print(f"## Equal accuracy: fixed-step explicit Runge-Kutta methods on `paper-dynamic` "
+          f"({args.duration:g} s at {args.rate:g} Hz, VSCPID)")
+    print()
+    print("Reference: classic RK4 with 256 substeps per sample. Target: the error of vscpid's "
+          f"4 RK4 substeps, max |dy| = {target:.3e} m. Same closed loop under numba; "
+          "time per run is CPU time, best of 3.")
+    print()
+    print("| method | substeps | right-hand sides per sample | max abs dy vs reference (m) "
+          "| as accurate as RK4 x4 | ms per run |")
+    print("|---|---:|---:|---:|---|---:|")
+    best = None
+    for name, a, b, c in methods:
+        for sub in range(1, 7):
+            ys = np.empty(last + 1)
+            times = []
+            for _ in range(3):
+                c0 = time.thread_time()
+                run(a, b, c, sub, args.rate, last, ys)
+                times.append(time.thread_time() - c0)
+            err = float(np.max(np.abs(ys - ref))) if np.all(np.isfinite(ys)) else math.inf
+            ok = err <= target
+            nrhs = len(b) * sub
+            if ok and (best is None or nrhs < best[0]):
+                best = (nrhs, name, sub)
+            e = "diverged" if err == math.inf else f"{err:.3e}"
+            print(f"| {name} | {sub} | {nrhs} | {e} | {'yes' if ok else 'no'} | "
+                  f"{min(times) * 1e3:.2f} |")
+    print()
+    print(f"- fewest right-hand sides at RK4 x4's accuracy: {best[0]} per sample "
+          f"({best[1]}, {best[2]} substeps), against RK4 x4's 16")
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds, every side")
@@ -349,7 +473,14 @@ def main():
     ap.add_argument("--cc", default=os.environ.get("CC", "cc"), help="C compiler")
     ap.add_argument("--vscpid-bin", help="path of a built vscpid binary (default: cargo build)")
     ap.add_argument("--no-scipy", action="store_true", help="skip the (slow) SciPy loop")
+    ap.add_argument("--integrators", action="store_true",
+                    help="only the equal-accuracy sweep of fixed-step RK methods (numba)")
     args = ap.parse_args()
+    if args.integrators:
+        if not HAVE_NUMBA:
+            print("--integrators needs numba", file=sys.stderr)
+            return 2
+        return integrator_sweep(args)
     with open("/proc/loadavg") as fh:
         load = fh.read().split()[0]
     tmp = tempfile.mkdtemp(prefix="vscpid-compare-")
