@@ -1,15 +1,79 @@
-//! One plant derivative evaluation and one RK4 step, for each model.
+//! One plant derivative evaluation and one RK4 step, for each model; and one RK4 step of 8 lanes
+//! in lockstep (`PaperLanes`, `TwoChamberLanes`, as a batched study integrates), against the
+//! same 8 steps one lane at a time.
 //!
 //! The state cycles through a few operating points (both spool signs, so both branches of the
-//! paper model), held fixed per iteration; the RK4 step is 10 µs (the default substep).
+//! paper model), held fixed per iteration; the RK4 step is 10 µs (the default substep). The lane
+//! steps use the studies' step sizes: 25 µs for the paper model (`paper-dynamic`'s 4 substeps at
+//! 10 kHz), 100 µs for the two-chamber model (the robustness study's 1 substep). Divided by 8,
+//! they give the integration's cost per run and RK4 step of a study, without the per-sample work
+//! (controller, outputs, sensing, metrics): a floor of the study's time.
 
 use std::hint::black_box;
 
 use criterion::measurement::Measurement;
 use criterion::Criterion;
 use vscpid_bench::{paper_model, two_chamber_model, Held};
-use vscpid_ode::rk4_step;
-use vscpid_plant::{Plant, PlantInput};
+use vscpid_ode::{rk4_step, rk4_step_lanes, LaneSystem};
+use vscpid_plant::{PaperLanes, Plant, PlantInput, PlantLanes, TwoChamberLanes};
+
+/// Lanes under held spool commands and loads (zero load rate).
+struct HeldLanes<B, const L: usize> {
+    lanes: B,
+    load_n: [f64; L],
+}
+
+impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for HeldLanes<B, L> {
+    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
+        self.lanes.derivatives(x, &self.load_n, None, dx);
+    }
+}
+
+const LANES: usize = 8;
+
+/// One RK4 step of `h_s` for `LANES` models in lockstep and the same steps lane by lane, from
+/// the operating points of `states`/`inputs()` (lane `j` at point `j % 4`).
+fn bench_lanes<B, M: Measurement, const N: usize>(
+    c: &mut Criterion<M>,
+    name: &str,
+    models: &[B::Model; LANES],
+    states: &[[f64; N]; 4],
+    h_s: f64,
+) where
+    B: PlantLanes<N, LANES>,
+{
+    let ins = inputs();
+    let mut lanes = B::try_new(models).expect("one structure");
+    lanes.hold_spool(&core::array::from_fn(|j| ins[j % 4].spool_command_m));
+    let sys = HeldLanes {
+        lanes,
+        load_n: core::array::from_fn(|j| ins[j % 4].load_force_n),
+    };
+    let x0: [[f64; LANES]; N] = core::array::from_fn(|c| core::array::from_fn(|j| states[j % 4][c]));
+    let mut g = c.benchmark_group(format!("lanes_{name}"));
+    g.bench_function("rk4_step_8_lanes_lockstep", |b| {
+        b.iter(|| {
+            let mut x = x0;
+            rk4_step_lanes(&sys, black_box(0.0), black_box(h_s), &mut x);
+            black_box(x)
+        })
+    });
+    g.bench_function("rk4_step_8_lanes_one_by_one", |b| {
+        b.iter(|| {
+            let mut out = [[0.0; N]; LANES];
+            for (j, o) in out.iter_mut().enumerate() {
+                let sys = Held {
+                    plant: &models[j],
+                    input: ins[j % 4],
+                };
+                *o = states[j % 4];
+                rk4_step(&sys, black_box(0.0), black_box(h_s), o);
+            }
+            black_box(out)
+        })
+    });
+    g.finish();
+}
 
 fn inputs() -> [PlantInput; 4] {
     let mk = |u: f64, fl: f64| PlantInput {
@@ -61,6 +125,39 @@ fn bench_model<P: Plant<N>, M: Measurement, const N: usize>(
     g.finish();
 }
 
+/// The divider's throughput on this machine: 1000 rounds of one division (or one square root)
+/// in each of 16 independent lanes, per lane and operation = time / 16 000. Every lane model's
+/// right-hand side needs a fixed count of these (paper: 2 divisions and a square root; two-chamber:
+/// 9 divisions and 4 square roots), which no reordering removes: a floor of its cost per lane.
+fn bench_divider<M: Measurement>(c: &mut Criterion<M>) {
+    const W: usize = 16;
+    let mut g = c.benchmark_group("divider_16_lanes_x1000");
+    let d: [f64; W] = core::array::from_fn(|i| 1.0 + 1e-3 * i as f64);
+    g.bench_function("division", |b| {
+        b.iter(|| {
+            let mut x = black_box([3.0; W]);
+            for _ in 0..1000 {
+                for i in 0..W {
+                    x[i] = (x[i] + 1.0) / d[i];
+                }
+            }
+            black_box(x)
+        })
+    });
+    g.bench_function("square_root", |b| {
+        b.iter(|| {
+            let mut x = black_box([3.0; W]);
+            for _ in 0..1000 {
+                for i in 0..W {
+                    x[i] = (x[i] + d[i]).sqrt();
+                }
+            }
+            black_box(x)
+        })
+    });
+    g.finish();
+}
+
 fn bench_plants<M: Measurement>(c: &mut Criterion<M>) {
     let paper = paper_model();
     let s = [
@@ -79,6 +176,8 @@ fn bench_plants<M: Measurement>(c: &mut Criterion<M>) {
     };
     let s6 = [r0, moving(r1, 0.05), moving(r0, -0.1), moving(r1, 0.2)];
     bench_model(c, &two, &s6);
+    bench_lanes::<PaperLanes<LANES>, M, 3>(c, "paper", &[paper; LANES], &s, 25e-6);
+    bench_lanes::<TwoChamberLanes<LANES>, M, 6>(c, "twochamber", &[two; LANES], &s6, 100e-6);
 }
 
-vscpid_bench::bench_main!(|c| c, bench_plants);
+vscpid_bench::bench_main!(|c| c, bench_plants, bench_divider);

@@ -9,7 +9,7 @@
 //! evaluations overlap in the core (and vectorise where they are branch-free), where one run is
 //! bound by the latency of its derivative chain.
 
-use crate::plant::Plant;
+use crate::plant::{Plant, PlantOutputs};
 
 /// `L` models of type [`PlantLanes::Model`] evaluated together (see the module docs).
 pub trait PlantLanes<const N: usize, const L: usize>: Sized {
@@ -40,4 +40,9 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
         load_rate: Option<&[f64; L]>,
         dx: &mut [[f64; L]; N],
     );
+
+    /// The physical outputs of every lane at state `x` under the held spool commands and load
+    /// force `load_n[i]` (N): in lane `i`, the bits of `Plant::outputs` of `models()[i]` with
+    /// that input.
+    fn outputs(&self, x: &[[f64; L]; N], load_n: &[f64; L], out: &mut [PlantOutputs; L]);
 }

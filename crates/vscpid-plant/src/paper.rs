@@ -208,7 +208,7 @@ pub struct PaperModel {
     /// `B/M` (1/s).
     pub(crate) b_over_m: f64,
     /// `n = A2/A1` ([`PaperParams::area_ratio`], computed once: the outputs use it per sample).
-    area_ratio: f64,
+    pub(crate) area_ratio: f64,
 }
 
 /// The state-independent factors of [`PaperModel::coefficients`] for one direction, computed

@@ -20,6 +20,7 @@
 use crate::math::FloatExt;
 use crate::lanes::PlantLanes;
 use crate::paper::PaperModel;
+use crate::plant::PlantOutputs;
 use vscpid_control::Direction;
 
 /// `L` paper models evaluated together (see the module docs).
@@ -41,6 +42,12 @@ pub struct PaperLanes<const L: usize> {
     gamma: [f64; L],
     gamma_area: [f64; L],
     gamma_area2: [f64; L],
+    // For the outputs: `ps`, `p0`, `n = A2/A1`, `n²`, `n³` (as `PaperModel` forms them).
+    ps: [f64; L],
+    p0: [f64; L],
+    n: [f64; L],
+    n2: [f64; L],
+    n3: [f64; L],
 }
 
 impl<const L: usize> PaperLanes<L> {
@@ -63,6 +70,13 @@ impl<const L: usize> PaperLanes<L> {
             gamma: [0.0; L],
             gamma_area: [0.0; L],
             gamma_area2: [0.0; L],
+            ps: core::array::from_fn(|i| spec(i).supply_pressure_pa),
+            p0: core::array::from_fn(|i| spec(i).return_pressure_pa),
+            n: core::array::from_fn(|i| models[i].area_ratio),
+            n2: core::array::from_fn(|i| models[i].area_ratio * models[i].area_ratio),
+            n3: core::array::from_fn(|i| {
+                models[i].area_ratio * models[i].area_ratio * models[i].area_ratio
+            }),
         };
         lanes.hold_spool(&[0.0; L]);
         lanes
@@ -148,6 +162,44 @@ impl<const L: usize> PaperLanes<L> {
     }
 }
 
+impl<const L: usize> PaperLanes<L> {
+    /// The outputs of every lane (see [`PlantLanes::outputs`]): `PaperModel`'s `Plant::outputs`
+    /// (`pL` of eq. (1) for the held direction, the chamber pressures it implies), with both
+    /// directions' pressures formed and the held one selected.
+    #[inline]
+    pub fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
+        let mut pl = [0.0; L];
+        let mut p1 = [0.0; L];
+        let mut p2 = [0.0; L];
+        for i in 0..L {
+            let (m, b, k) = (self.mass[i], self.damping[i], self.stiffness[i]);
+            let f = m * x[2][i] + b * x[1][i] + k * x[0][i] + load_n[i];
+            // `f/A1`, or `-f/A2` as `f/(-A2)` (the same number, see the module docs).
+            let p = f / self.divisor[i];
+            let (ps, p0, n, n2, n3) = (self.ps[i], self.p0[i], self.n[i], self.n2[i], self.n3[i]);
+            let ext1 = (p + n * p0 + n3 * ps) / (1.0 + n3);
+            let ext2 = p0 + n2 * (ps - ext1);
+            let ret2 = (ps + n2 * p0 + n3 * p) / (1.0 + n3);
+            let ret1 = p0 + (ps - ret2) / n2;
+            let extend = self.divisor[i] > 0.0;
+            pl[i] = p;
+            p1[i] = if extend { ext1 } else { ret1 };
+            p2[i] = if extend { ext2 } else { ret2 };
+        }
+        for i in 0..L {
+            out[i] = PlantOutputs {
+                position_m: x[0][i],
+                velocity_m_s: x[1][i],
+                acceleration_m_s2: x[2][i],
+                load_pressure_pa: pl[i],
+                cap_pressure_pa: Some(p1[i]),
+                rod_pressure_pa: Some(p2[i]),
+                spool_position_m: self.spool[i],
+            };
+        }
+    }
+}
+
 impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
     type Model = PaperModel;
 
@@ -173,10 +225,14 @@ impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
     ) {
         PaperLanes::derivatives(self, x, load_n, load_rate, dx);
     }
+
+    fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
+        PaperLanes::outputs(self, x, load_n, out);
+    }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::{PaperParams, PaperParamsSpec, Plant, PlantInput};
 
@@ -186,6 +242,29 @@ mod tests {
         *state ^= *state >> 7;
         *state ^= *state << 17;
         (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Every field of two outputs has the same bits (or both are NaN).
+    pub(crate) fn assert_same_outputs(got: &PlantOutputs, want: &PlantOutputs, case: usize, i: usize) {
+        let fields = |o: &PlantOutputs| {
+            [
+                o.position_m,
+                o.velocity_m_s,
+                o.acceleration_m_s2,
+                o.load_pressure_pa,
+                o.cap_pressure_pa.unwrap_or(-1.0),
+                o.rod_pressure_pa.unwrap_or(-1.0),
+                o.spool_position_m,
+            ]
+        };
+        assert_eq!(got.cap_pressure_pa.is_some(), want.cap_pressure_pa.is_some());
+        assert_eq!(got.rod_pressure_pa.is_some(), want.rod_pressure_pa.is_some());
+        for (f, (a, b)) in fields(got).iter().zip(fields(want)).enumerate() {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "case {case} lane {i} output field {f}: {a:e} vs {b:e}"
+            );
+        }
     }
 
     #[test]
@@ -235,6 +314,8 @@ mod tests {
             let mut dx = [[0.0; L]; 3];
             let steady = case % 3 == 0;
             lanes.derivatives(&x, &load, (!steady).then_some(&rate), &mut dx);
+            let mut outs = [PlantOutputs::default(); L];
+            lanes.outputs(&x, &load, &mut outs);
             for i in 0..L {
                 let input = PlantInput {
                     spool_command_m: spool[i],
@@ -243,6 +324,8 @@ mod tests {
                 };
                 let mut want = [0.0; 3];
                 models[i].derivatives(0.0, &[x[0][i], x[1][i], x[2][i]], &input, &mut want);
+                let o = models[i].outputs(&[x[0][i], x[1][i], x[2][i]], &input);
+                assert_same_outputs(&outs[i], &o, case, i);
                 for c in 0..3 {
                     let got = dx[c][i];
                     assert!(

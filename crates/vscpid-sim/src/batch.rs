@@ -27,7 +27,7 @@
 //! runs lane by lane on the scalar path, with the same results.
 
 use vscpid_ode::{integrate_rk4_lanes, LaneSystem};
-use vscpid_plant::{PaperLanes, Plant, PlantLanes, TwoChamberLanes};
+use vscpid_plant::{PaperLanes, Plant, PlantLanes, PlantOutputs, TwoChamberLanes};
 
 use crate::disturbance::{add_step, At, Disturbance};
 use crate::error::SimError;
@@ -36,7 +36,7 @@ use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
-use crate::simulation::{Env, LoopCore};
+use crate::simulation::LoopCore;
 
 /// Runs per lockstep batch.
 pub const LANES: usize = 8;
@@ -319,6 +319,7 @@ where
     }
     let mut errors: Vec<Option<SimError>> = vec![None; n];
     let mut marks = [None; L];
+    let mut truth = [PlantOutputs::default(); L];
     let ts = config.sample_period_s();
     let substeps = config.substeps;
     let mut alive = n;
@@ -344,6 +345,12 @@ where
             steps_taken = substeps as u64;
         }
         let r = reference.sample(t);
+        // The load at `t` (as `Disturbance::evaluate` at a sample instant: no segment end) and
+        // the outputs of every lane under it and the held spool commands.
+        let mut f = [0.0; L];
+        let mut df = [0.0; L];
+        sys.load.eval(At::new(t, f64::INFINITY), &mut f, &mut df);
+        sys.plants.outputs(&x, &f, &mut truth);
         for i in 0..n {
             if errors[i].is_some() {
                 continue;
@@ -358,13 +365,8 @@ where
                 alive -= 1;
                 continue;
             }
-            let env = Env {
-                plants: lanes[i].plants,
-                reference,
-                disturbance: lanes[i].disturbance,
-            };
             let xi = core::array::from_fn(|c| x[c][i]);
-            let record = cores[i].step_integrated(env, xi, steps_taken, r);
+            let record = cores[i].step_with_outputs(xi, steps_taken, r, (f[i], df[i]), truth[i]);
             metrics[i].on_sample(&record);
             watches[i].on_sample(&record);
         }

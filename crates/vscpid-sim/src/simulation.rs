@@ -15,7 +15,7 @@
 
 use vscpid_control::{ControlLaw, ControlOutput, Fault, TrackingSignals};
 use vscpid_ode::{integrate_rk4, OdeError, OdeSystem};
-use vscpid_plant::{Plant, PlantInput};
+use vscpid_plant::{Plant, PlantInput, PlantOutputs};
 
 use crate::disturbance::{Disturbance, LoadContext};
 use crate::error::SimError;
@@ -176,17 +176,15 @@ where
                 });
             }
         }
-        Ok(self.take_sample(env, load, None))
+        Ok(self.take_sample(env, load))
     }
 
-    /// The part of [`LoopCore::step`] after the integration: plant schedule, reference (or
-    /// `reference`, precomputed by a caller that evaluates it once for several loops), load,
-    /// outputs, sensing, controller, counters, and the record of sample `self.next`.
+    /// The part of [`LoopCore::step`] after the integration: plant schedule, reference, load,
+    /// outputs, then [`LoopCore::finish_sample`]: the record of sample `self.next`.
     fn take_sample<P: Plant<N>>(
         &mut self,
         env: Env<'_, P>,
         load: Load<'_>,
-        reference: Option<ReferenceSample>,
     ) -> SampleRecord {
         let ts = self.ts;
         let k = self.next;
@@ -197,9 +195,9 @@ where
             self.phase += 1;
         }
         let plant = &env.plants[self.phase].plant;
-        let reference_sample = match (self.reference_override, reference) {
-            (Some(r), _) | (None, Some(r)) => r,
-            (None, None) => env.reference.sample(t),
+        let reference_sample = match self.reference_override {
+            Some(r) => r,
+            None => env.reference.sample(t),
         };
         let (f, df) = match load {
             Load::Disturbance(disturbance) => {
@@ -219,6 +217,23 @@ where
         self.held.load_force_n = f;
         self.held.load_force_rate_n_per_s = df;
         let truth = plant.outputs(&self.x, &self.held);
+        self.finish_sample(reference_sample, (f, df), truth)
+    }
+
+    /// The rest of a sample once the load `(FL, FL')` at `t_k` and the true outputs `truth`
+    /// (`Plant::outputs` at the state, under the held spool command and that load) are known:
+    /// sensing, controller, counters, record.
+    fn finish_sample(
+        &mut self,
+        reference_sample: ReferenceSample,
+        (f, df): (f64, f64),
+        truth: PlantOutputs,
+    ) -> SampleRecord {
+        let ts = self.ts;
+        let k = self.next;
+        let t = k as f64 * ts;
+        self.held.load_force_n = f;
+        self.held.load_force_rate_n_per_s = df;
         let measured = self.sensing.measure(&truth);
         let signals = TrackingSignals {
             reference_position: reference_sample.position_m,
@@ -257,20 +272,26 @@ where
         }
     }
 
-    /// For a lockstep batch ([`crate::batch`]): the plant state at the next sample instant,
+    /// For a lockstep batch ([`crate::batch`]): the plant state `x` at the next sample instant,
     /// integrated by the caller from the previous one with `rk4_steps` RK4 steps under
     /// [`LoopCore::held_spool_m`] and the scenario's load; then the sample, as
-    /// [`LoopCore::step`] would take it. `reference` is the reference at that instant.
-    pub(crate) fn step_integrated<P: Plant<N>>(
+    /// [`LoopCore::step`] would take it, from the reference, the load `(FL, FL')` and the
+    /// plant's true outputs at that instant, computed by the caller (the batch evaluates them
+    /// for all lanes at once, with the bits of [`Disturbance::evaluate`] and [`Plant::outputs`]).
+    /// Only for a loop with one plant phase and a load that needs no motion (what a batch
+    /// requires).
+    pub(crate) fn step_with_outputs(
         &mut self,
-        env: Env<'_, P>,
         x: [f64; N],
         rk4_steps: u64,
         reference: ReferenceSample,
+        load: (f64, f64),
+        truth: PlantOutputs,
     ) -> SampleRecord {
         self.x = x;
         self.stats.rk4_steps += rk4_steps;
-        self.take_sample(env, Load::Disturbance(env.disturbance), Some(reference))
+        let reference = self.reference_override.unwrap_or(reference);
+        self.finish_sample(reference, load, truth)
     }
 
     /// The spool command (m) held since the last sample.

@@ -24,6 +24,7 @@
 use crate::math::FloatExt;
 use crate::lanes::PlantLanes;
 use crate::orifice::SQUARE_SAFE_PA;
+use crate::plant::{Plant, PlantInput, PlantOutputs};
 
 use super::{
     tanh_fast, ChamberFlows, TwoChamberModel, ValveDynamics, PRESSURE_FLOOR_BAND_PA,
@@ -84,7 +85,8 @@ pub struct TwoChamberLanes<const L: usize> {
     laminar: bool,
     variable_volumes: bool,
     end_stops: bool,
-    /// The held command after the saturation, per lane.
+    /// The held command, per lane, as given and after the saturation.
+    spool: [f64; L],
     command: [f64; L],
     tau: [f64; L],
     w: [f64; L],
@@ -149,6 +151,7 @@ impl<const L: usize> TwoChamberLanes<L> {
             laminar: flags[2],
             variable_volumes: flags[3],
             end_stops: flags[4],
+            spool: [0.0; L],
             command: [0.0; L],
             tau,
             w,
@@ -196,6 +199,7 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         for (i, &u) in spool_m.iter().enumerate() {
+            self.spool[i] = u;
             self.command[i] = self.models[i].limit(u);
         }
     }
@@ -416,12 +420,24 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
     ) {
         TwoChamberLanes::derivatives(self, x, load_n, dx);
     }
+
+    /// Lane by lane, the scalar model's `Plant::outputs`.
+    fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let input = PlantInput {
+                spool_command_m: self.spool[i],
+                load_force_n: load_n[i],
+                load_force_rate_n_per_s: 0.0,
+            };
+            *o = self.models[i].outputs(&core::array::from_fn(|c| x[c][i]), &input);
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Plant, PlantInput, TwoChamberParams, TwoChamberSpec};
+    use crate::{TwoChamberParams, TwoChamberSpec};
 
     /// A small deterministic generator (xorshift) for test inputs.
     fn next(state: &mut u64) -> f64 {
@@ -526,6 +542,8 @@ mod tests {
                 lanes.hold_spool(&spool);
                 let mut dx = [[0.0; L]; 6];
                 lanes.derivatives(&x, &load, &mut dx);
+                let mut outs = [PlantOutputs::default(); L];
+                PlantLanes::outputs(&lanes, &x, &load, &mut outs);
                 for i in 0..L {
                     let input = PlantInput {
                         spool_command_m: spool[i],
@@ -535,6 +553,8 @@ mod tests {
                     let xi = core::array::from_fn(|c| x[c][i]);
                     let mut want = [0.0; 6];
                     models[i].derivatives(0.0, &xi, &input, &mut want);
+                    let o = models[i].outputs(&xi, &input);
+                    crate::paper_lanes::tests::assert_same_outputs(&outs[i], &o, case, i);
                     for c in 0..6 {
                         let got = dx[c][i];
                         assert!(
