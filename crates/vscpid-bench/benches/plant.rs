@@ -49,7 +49,8 @@ fn bench_lanes<B, M: Measurement, const N: usize>(
         lanes,
         load_n: core::array::from_fn(|j| ins[j % 4].load_force_n),
     };
-    let x0: [[f64; LANES]; N] = core::array::from_fn(|c| core::array::from_fn(|j| states[j % 4][c]));
+    let x0: [[f64; LANES]; N] =
+        core::array::from_fn(|c| core::array::from_fn(|j| states[j % 4][c]));
     let mut g = c.benchmark_group(format!("lanes_{name}"));
     g.bench_function("rk4_step_8_lanes_lockstep", |b| {
         b.iter(|| {

@@ -6,7 +6,10 @@
 //! * [`PaperModel`]: the third-order model of eq. (1)–(4) of the paper, states `(y, y', y'')`,
 //!   with `Kq` and `Kc` from eq. (2) evaluated at the current `pL` and `xv`, and the retraction
 //!   (`xv < 0`) coefficients derived from eq. (1) (see `docs/model.md`);
-//! * [`TwoChamberModel`]: the "truth" plant, states `(y, y', p1, p2, xv, xv')`.
+//! * [`TwoChamberModel`]: the "truth" plant, states `(y, y', p1, p2, xv, xv')`;
+//! * [`PlantLanes`] ([`PaperLanes`], [`TwoChamberLanes`]): `L` models of one kind evaluated
+//!   together in structure-of-arrays form for lockstep studies, each lane with the bits of its
+//!   scalar model.
 //!
 //! Parameters are plain `*Spec` structs in SI units (unit in each field name) that only become
 //! usable through a validating `try_new`, which returns a [`ParamError`] naming the field, the
@@ -79,15 +82,15 @@ mod scaling;
 mod two_chamber;
 
 pub use error::{FixedText, ParamError, Reason};
+pub use lanes::PlantLanes;
 pub use paper::{
     Direction, DirectionCoefficients, PaperModel, PaperParams, PaperParamsSpec,
     PRESSURE_MARGIN_FLOOR_FRACTION,
 };
-pub use lanes::PlantLanes;
 pub use paper_lanes::PaperLanes;
 pub use plant::{Plant, PlantInput, PlantOutputs};
 pub use scaling::{ParameterScaling, ScalingFactor};
 pub use two_chamber::{
-    TwoChamberLanes, TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics, MIN_VOLUME_FRACTION_OF_DEAD,
-    PRESSURE_FLOOR_BAND_PA,
+    TwoChamberLanes, TwoChamberModel, TwoChamberParams, TwoChamberSpec, ValveDynamics,
+    MIN_VOLUME_FRACTION_OF_DEAD, PRESSURE_FLOOR_BAND_PA,
 };

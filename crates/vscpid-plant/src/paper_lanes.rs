@@ -16,9 +16,9 @@
 //! quotient of the magnitudes is rounded symmetrically). A test compares every lane with the
 //! scalar model bit for bit.
 
+use crate::lanes::PlantLanes;
 #[cfg(not(feature = "std"))]
 use crate::math::FloatExt;
-use crate::lanes::PlantLanes;
 use crate::paper::PaperModel;
 use crate::plant::PlantOutputs;
 use vscpid_control::Direction;
@@ -245,7 +245,12 @@ pub(crate) mod tests {
     }
 
     /// Every field of two outputs has the same bits (or both are NaN).
-    pub(crate) fn assert_same_outputs(got: &PlantOutputs, want: &PlantOutputs, case: usize, i: usize) {
+    pub(crate) fn assert_same_outputs(
+        got: &PlantOutputs,
+        want: &PlantOutputs,
+        case: usize,
+        i: usize,
+    ) {
         let fields = |o: &PlantOutputs| {
             [
                 o.position_m,
@@ -257,8 +262,14 @@ pub(crate) mod tests {
                 o.spool_position_m,
             ]
         };
-        assert_eq!(got.cap_pressure_pa.is_some(), want.cap_pressure_pa.is_some());
-        assert_eq!(got.rod_pressure_pa.is_some(), want.rod_pressure_pa.is_some());
+        assert_eq!(
+            got.cap_pressure_pa.is_some(),
+            want.cap_pressure_pa.is_some()
+        );
+        assert_eq!(
+            got.rod_pressure_pa.is_some(),
+            want.rod_pressure_pa.is_some()
+        );
         for (f, (a, b)) in fields(got).iter().zip(fields(want)).enumerate() {
             assert!(
                 a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),

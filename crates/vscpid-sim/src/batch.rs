@@ -220,12 +220,12 @@ fn batch(
     needs: MetricNeeds,
 ) -> Vec<Result<ClassifiedRun, SimError>> {
     match chunk[0].0.plants() {
-        ScenarioPlants::Paper(_) => batch_of::<PaperLanes<LANES>, 3>(chunk, needs, |p| {
-            match p.plants() {
+        ScenarioPlants::Paper(_) => {
+            batch_of::<PaperLanes<LANES>, 3>(chunk, needs, |p| match p.plants() {
                 ScenarioPlants::Paper(plants) => Some(plants),
                 ScenarioPlants::TwoChamber(_) => None,
-            }
-        }),
+            })
+        }
         ScenarioPlants::TwoChamber(_) => {
             batch_of::<TwoChamberLanes<LANES>, 6>(chunk, needs, |p| match p.plants() {
                 ScenarioPlants::TwoChamber(plants) => Some(plants),

@@ -13,7 +13,7 @@
 //! * [`reference`], [`disturbance`], [`sensing`]: the signals;
 //! * [`observer`], [`metrics`]: recording and evaluation, outside the numerics;
 //! * [`outcome`]: the one classification of a run ([`RunOutcome`]) every front end uses;
-//! * [`batch`]: many paper-model runs in lockstep (structure of arrays) for studies, bit-equal
+//! * [`batch`]: many runs of one model in lockstep (structure of arrays) for studies, bit-equal
 //!   to the runs one by one.
 //!
 //! ```

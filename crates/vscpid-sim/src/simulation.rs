@@ -181,11 +181,7 @@ where
 
     /// The part of [`LoopCore::step`] after the integration: plant schedule, reference, load,
     /// outputs, then [`LoopCore::finish_sample`]: the record of sample `self.next`.
-    fn take_sample<P: Plant<N>>(
-        &mut self,
-        env: Env<'_, P>,
-        load: Load<'_>,
-    ) -> SampleRecord {
+    fn take_sample<P: Plant<N>>(&mut self, env: Env<'_, P>, load: Load<'_>) -> SampleRecord {
         let ts = self.ts;
         let k = self.next;
         let t = k as f64 * ts;

@@ -20,15 +20,13 @@
 //! compute; the scalar code is called itself where it takes a rare branch). A test compares
 //! every lane with the scalar model bit for bit over random states in every regime.
 
+use crate::lanes::PlantLanes;
 #[cfg(not(feature = "std"))]
 use crate::math::FloatExt;
-use crate::lanes::PlantLanes;
 use crate::orifice::SQUARE_SAFE_PA;
 use crate::plant::{Plant, PlantInput, PlantOutputs};
 
-use super::{
-    tanh_fast, ChamberFlows, TwoChamberModel, ValveDynamics, PRESSURE_FLOOR_BAND_PA,
-};
+use super::{tanh_fast, ChamberFlows, TwoChamberModel, ValveDynamics, PRESSURE_FLOOR_BAND_PA};
 
 /// The valve dynamics kind shared by the lanes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -383,9 +381,9 @@ impl<const L: usize> TwoChamberLanes<L> {
         // Pass 3: `TwoChamberModel::acceleration_m_s2`.
         for i in 0..L {
             let (y, v) = (x[0][i], x[1][i]);
-            let force = p1[i] * self.a1[i] - p2[i] * self.a2[i] - fr[i] - self.stiff[i] * y
-                - load_n[i]
-                + es[i];
+            let force =
+                p1[i] * self.a1[i] - p2[i] * self.a2[i] - fr[i] - self.stiff[i] * y - load_n[i]
+                    + es[i];
             dx[0][i] = v;
             dx[1][i] = force / self.mass[i];
         }

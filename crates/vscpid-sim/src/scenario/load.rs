@@ -21,7 +21,7 @@ pub const MAX_SCENARIO_FILE_BYTES: u64 = 1 << 20;
 /// The top-level keys a scenario file must state: what it is called and how long it runs.
 pub const REQUIRED_FILE_KEYS: [&str; 2] = ["name", "duration_s"];
 
-/// A TOML error of `text` on one line: `line L, column C (`<that line>`): <message>` (the
+/// A TOML error of `text` on one line: `line L, column C (<that line>): <message>` (the
 /// parser's own text spans several lines with a drawing of the place).
 pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
     let message = e.message().trim().replace('\n', " ");
