@@ -1,6 +1,6 @@
 //! `L` models of one kind advanced together in lockstep: [`PlantLanes`].
 //!
-//! A batched study ([`vscpid_sim::batch`](https://docs.rs/vscpid-sim)) integrates `L` independent
+//! A batched study (`vscpid_sim::batch`) integrates `L` independent
 //! runs at the same instants. Their states are held as structure-of-arrays
 //! (`x[component][lane]`), each lane with its own model (its own drawn parameters), held spool
 //! command and load. An implementation evaluates every lane's right-hand side with **exactly the

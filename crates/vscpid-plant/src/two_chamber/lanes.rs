@@ -15,6 +15,9 @@
 //!    beyond the orifice's square-safe range, the scalar model's own flow and oil-rate code;
 //! 3. the acceleration (vectorised).
 //!
+//! [`TwoChamberLanes::outputs`] takes the same passes for `Plant::outputs` (spool position,
+//! pressures, end stops, friction, acceleration, the load pressure of eq. (1)).
+//!
 //! **Same bits.** Every lane performs the operations of [`TwoChamberModel`]'s
 //! `Plant::derivatives` in the same order (the selects pick the value the scalar branch would
 //! compute; the scalar code is called itself where it takes a rare branch). A test compares
@@ -24,7 +27,7 @@ use crate::lanes::PlantLanes;
 #[cfg(not(feature = "std"))]
 use crate::math::FloatExt;
 use crate::orifice::SQUARE_SAFE_PA;
-use crate::plant::{Plant, PlantInput, PlantOutputs};
+use crate::plant::PlantOutputs;
 
 use super::{tanh_fast, ChamberFlows, TwoChamberModel, ValveDynamics, PRESSURE_FLOOR_BAND_PA};
 
@@ -83,8 +86,7 @@ pub struct TwoChamberLanes<const L: usize> {
     laminar: bool,
     variable_volumes: bool,
     end_stops: bool,
-    /// The held command, per lane, as given and after the saturation.
-    spool: [f64; L],
+    /// The held command after the saturation, per lane.
     command: [f64; L],
     tau: [f64; L],
     w: [f64; L],
@@ -119,6 +121,8 @@ pub struct TwoChamberLanes<const L: usize> {
     c_end: [f64; L],
     stiff: [f64; L],
     mass: [f64; L],
+    /// `n = A2/A1`.
+    n: [f64; L],
 }
 
 impl<const L: usize> TwoChamberLanes<L> {
@@ -149,7 +153,6 @@ impl<const L: usize> TwoChamberLanes<L> {
             laminar: flags[2],
             variable_volumes: flags[3],
             end_stops: flags[4],
-            spool: [0.0; L],
             command: [0.0; L],
             tau,
             w,
@@ -184,6 +187,7 @@ impl<const L: usize> TwoChamberLanes<L> {
             c_end: core::array::from_fn(|i| spec(i).end_stop_damping_n_s_per_m),
             stiff: core::array::from_fn(|i| spec(i).stiffness_n_per_m),
             mass: core::array::from_fn(|i| spec(i).mass_kg),
+            n: core::array::from_fn(|i| c(i).area_ratio),
         };
         lanes.hold_spool(&[0.0; L]);
         Some(lanes)
@@ -197,7 +201,6 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         for (i, &u) in spool_m.iter().enumerate() {
-            self.spool[i] = u;
             self.command[i] = self.models[i].limit(u);
         }
     }
@@ -206,7 +209,6 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// `Plant::derivatives` of each lane's model (the model does not use the load's rate).
     #[inline]
     pub fn derivatives(&self, x: &[[f64; L]; 6], load_n: &[f64; L], dx: &mut [[f64; L]; 6]) {
-        let band = PRESSURE_FLOOR_BAND_PA;
         let mut xv = [0.0; L];
         let mut p1 = [0.0; L];
         let mut p2 = [0.0; L];
@@ -259,23 +261,9 @@ impl<const L: usize> TwoChamberLanes<L> {
 
         // Pass 1b: chamber pressures (`TwoChamberModel::chamber_pressure_pa`, its branches as
         // selects).
-        let floor_on = self.floor_on;
         for i in 0..L {
-            let floor = self.floor[i];
-            let pressure = |s: f64| {
-                let above = s - floor;
-                let u = 0.5 * (above / band + 1.0);
-                let blend = floor + band * u * u * u * (2.0 - u);
-                if !floor_on || above >= band {
-                    s
-                } else if above <= -band {
-                    floor
-                } else {
-                    blend
-                }
-            };
-            p1[i] = pressure(x[2][i]);
-            p2[i] = pressure(x[3][i]);
+            p1[i] = self.pressure(i, x[2][i]);
+            p2[i] = self.pressure(i, x[3][i]);
         }
 
         // Pass 1c: valve flows (`TwoChamberModel::valve_flows_m3_s` with
@@ -314,7 +302,7 @@ impl<const L: usize> TwoChamberLanes<L> {
         // Pass 1d: leakage, volumes (`TwoChamberModel::chamber_volumes_m3`), the oil-state
         // rates where `p = s` (`TwoChamberModel::oil_state_rates`; pass 2 redoes the others),
         // end stops (`TwoChamberModel::end_stop_force_n`) and the friction's arguments.
-        let (variable, ends) = (self.variable_volumes, self.end_stops);
+        let variable = self.variable_volumes;
         for i in 0..L {
             let (y, v) = (x[0][i], x[1][i]);
             let (pa, pb) = (p1[i], p2[i]);
@@ -327,19 +315,7 @@ impl<const L: usize> TwoChamberLanes<L> {
             let be = self.be[i];
             dx[2][i] = be / va * (q1[i] - self.a1[i] * v - li - le1);
             dx[3][i] = be / vb * (-q2[i] + self.a2[i] * v + li - le2);
-            let half = self.half[i];
-            let (ke, ce) = (self.k_end[i], self.c_end[i]);
-            let beyond_up = -(ke * (y - half) + ce * v).max(0.0);
-            let beyond_down = (ke * (-half - y) - ce * v).max(0.0);
-            es[i] = if !ends {
-                0.0
-            } else if y > half {
-                beyond_up
-            } else if y < -half {
-                beyond_down
-            } else {
-                0.0
-            };
+            es[i] = self.end_stop(i, y, v);
             st[i] = (v / self.vs[i]).powi(2);
             z[i] = v / self.eps[i];
             (v1[i], v2[i]) = (va, vb);
@@ -349,12 +325,7 @@ impl<const L: usize> TwoChamberLanes<L> {
         // Pass 2: friction (libm where the scalar model calls it) and the rarer branches.
         let mut fr = [0.0; L];
         for i in 0..L {
-            let level = if st[i] > self.skip[i] {
-                self.fc[i]
-            } else {
-                self.fc[i] + self.rise[i] * (-st[i]).exp()
-            };
-            fr[i] = self.visc[i] * x[1][i] + level * tanh_fast(z[i]);
+            fr[i] = self.friction(i, x[1][i], st[i], z[i]);
             let square_safe = self.pl[i] <= SQUARE_SAFE_PA
                 && dpa[i].abs() <= SQUARE_SAFE_PA
                 && dpb[i].abs() <= SQUARE_SAFE_PA;
@@ -380,13 +351,124 @@ impl<const L: usize> TwoChamberLanes<L> {
 
         // Pass 3: `TwoChamberModel::acceleration_m_s2`.
         for i in 0..L {
-            let (y, v) = (x[0][i], x[1][i]);
-            let force =
-                p1[i] * self.a1[i] - p2[i] * self.a2[i] - fr[i] - self.stiff[i] * y - load_n[i]
-                    + es[i];
-            dx[0][i] = v;
-            dx[1][i] = force / self.mass[i];
+            dx[0][i] = x[1][i];
+            dx[1][i] = self.acceleration(i, x[0][i], (p1[i], p2[i]), fr[i], load_n[i], es[i]);
         }
+    }
+
+    /// The outputs of every lane (see [`PlantLanes::outputs`]): `TwoChamberModel`'s
+    /// `Plant::outputs` in the passes of [`Self::derivatives`] (spool position, chamber
+    /// pressures, end stops and the friction's arguments vectorised; the friction per lane; the
+    /// acceleration and the load pressure of eq. (1) vectorised).
+    pub fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
+        let mut xv = [0.0; L];
+        let mut p1 = [0.0; L];
+        let mut p2 = [0.0; L];
+        let mut st = [0.0; L];
+        let mut z = [0.0; L];
+        let mut es = [0.0; L];
+        let sat = self.saturation;
+        for i in 0..L {
+            // `TwoChamberModel::spool_position_m`.
+            let x4 = x[4][i];
+            let limited = if sat { clamp_sym(x4, self.xmax[i]) } else { x4 };
+            xv[i] = if self.spool_kind == SpoolKind::None {
+                self.command[i]
+            } else {
+                limited
+            };
+            p1[i] = self.pressure(i, x[2][i]);
+            p2[i] = self.pressure(i, x[3][i]);
+            let (y, v) = (x[0][i], x[1][i]);
+            es[i] = self.end_stop(i, y, v);
+            st[i] = (v / self.vs[i]).powi(2);
+            z[i] = v / self.eps[i];
+        }
+        let mut fr = [0.0; L];
+        for i in 0..L {
+            fr[i] = self.friction(i, x[1][i], st[i], z[i]);
+        }
+        for i in 0..L {
+            let (pa, pb) = (p1[i], p2[i]);
+            let acceleration = self.acceleration(i, x[0][i], (pa, pb), fr[i], load_n[i], es[i]);
+            // `TwoChamberModel::load_pressure_pa`.
+            let n = self.n[i];
+            let extend = pa - n * pb;
+            let retract = pb - pa / n;
+            out[i] = PlantOutputs {
+                position_m: x[0][i],
+                velocity_m_s: x[1][i],
+                acceleration_m_s2: acceleration,
+                load_pressure_pa: if xv[i] >= 0.0 { extend } else { retract },
+                cap_pressure_pa: Some(pa),
+                rod_pressure_pa: Some(pb),
+                spool_position_m: xv[i],
+            };
+        }
+    }
+
+    /// `TwoChamberModel::chamber_pressure_pa` of lane `i` at oil state `s`, its branches as
+    /// selects.
+    #[inline(always)]
+    fn pressure(&self, i: usize, s: f64) -> f64 {
+        let band = PRESSURE_FLOOR_BAND_PA;
+        let floor = self.floor[i];
+        let above = s - floor;
+        let u = 0.5 * (above / band + 1.0);
+        let blend = floor + band * u * u * u * (2.0 - u);
+        if !self.floor_on || above >= band {
+            s
+        } else if above <= -band {
+            floor
+        } else {
+            blend
+        }
+    }
+
+    /// `TwoChamberModel::end_stop_force_n` of lane `i` at `(y, y')`, its branches as selects.
+    #[inline(always)]
+    fn end_stop(&self, i: usize, y: f64, v: f64) -> f64 {
+        let half = self.half[i];
+        let (ke, ce) = (self.k_end[i], self.c_end[i]);
+        let beyond_up = -(ke * (y - half) + ce * v).max(0.0);
+        let beyond_down = (ke * (-half - y) - ce * v).max(0.0);
+        if !self.end_stops {
+            0.0
+        } else if y > half {
+            beyond_up
+        } else if y < -half {
+            beyond_down
+        } else {
+            0.0
+        }
+    }
+
+    /// `TwoChamberModel::friction_force_n` of lane `i` at velocity `v`, from its arguments
+    /// `st = (v/vs)²` and `z = v/v_eps` (libm where the scalar model calls it).
+    #[inline(always)]
+    fn friction(&self, i: usize, v: f64, st: f64, z: f64) -> f64 {
+        let level = if st > self.skip[i] {
+            self.fc[i]
+        } else {
+            self.fc[i] + self.rise[i] * (-st).exp()
+        };
+        self.visc[i] * v + level * tanh_fast(z)
+    }
+
+    /// `TwoChamberModel::acceleration_m_s2` of lane `i` from its parts.
+    #[inline(always)]
+    fn acceleration(
+        &self,
+        i: usize,
+        y: f64,
+        (p1, p2): (f64, f64),
+        friction: f64,
+        load_n: f64,
+        end_stop: f64,
+    ) -> f64 {
+        let force =
+            p1 * self.a1[i] - p2 * self.a2[i] - friction - self.stiff[i] * y - load_n + end_stop;
+        force / self.mass[i]
     }
 }
 
@@ -419,23 +501,15 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
         TwoChamberLanes::derivatives(self, x, load_n, dx);
     }
 
-    /// Lane by lane, the scalar model's `Plant::outputs`.
     fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            let input = PlantInput {
-                spool_command_m: self.spool[i],
-                load_force_n: load_n[i],
-                load_force_rate_n_per_s: 0.0,
-            };
-            *o = self.models[i].outputs(&core::array::from_fn(|c| x[c][i]), &input);
-        }
+        TwoChamberLanes::outputs(self, x, load_n, out);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{TwoChamberParams, TwoChamberSpec};
+    use crate::{Plant, PlantInput, TwoChamberParams, TwoChamberSpec};
 
     /// A small deterministic generator (xorshift) for test inputs.
     fn next(state: &mut u64) -> f64 {
@@ -541,7 +615,7 @@ mod tests {
                 let mut dx = [[0.0; L]; 6];
                 lanes.derivatives(&x, &load, &mut dx);
                 let mut outs = [PlantOutputs::default(); L];
-                PlantLanes::outputs(&lanes, &x, &load, &mut outs);
+                lanes.outputs(&x, &load, &mut outs);
                 for i in 0..L {
                     let input = PlantInput {
                         spool_command_m: spool[i],
