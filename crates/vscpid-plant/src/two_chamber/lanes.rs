@@ -11,8 +11,11 @@
 //!    spool dynamics, chamber pressures, orifice flows, leakage, volumes, the oil-state rates
 //!    without cavitation, the end-stop force, the friction's `(v/vs)²` and `v/v_eps`;
 //! 2. per lane, what needs libm or is rare: the friction level and its `tanh` (the same skips as
-//!    the scalar model), and, in a lane where a chamber cavitates or a pressure difference is
-//!    beyond the orifice's square-safe range, the scalar model's own flow and oil-rate code;
+//!    the scalar model), the oil-state rate of a chamber in the pressure floor's band or
+//!    cavitating (its `exp`; in the robustness study 43 % of the lane evaluations have such a
+//!    chamber, mostly the return chamber near the tank pressure), and, where a pressure
+//!    difference is beyond the orifice's square-safe range, the scalar model's own flow and
+//!    oil-rate code;
 //! 3. the acceleration (vectorised).
 //!
 //! [`TwoChamberLanes::outputs`] takes the same passes for `Plant::outputs` (spool position,
@@ -220,6 +223,8 @@ impl<const L: usize> TwoChamberLanes<L> {
         let mut st = [0.0; L];
         let mut z = [0.0; L];
         let mut es = [0.0; L];
+        let mut r1 = [0.0; L];
+        let mut r2 = [0.0; L];
 
         // Pass 1a: the spool.
         let sat = self.saturation;
@@ -304,22 +309,29 @@ impl<const L: usize> TwoChamberLanes<L> {
         // end stops (`TwoChamberModel::end_stop_force_n`) and the friction's arguments.
         let variable = self.variable_volumes;
         for i in 0..L {
-            let (y, v) = (x[0][i], x[1][i]);
             let (pa, pb) = (p1[i], p2[i]);
-            let li = self.kli[i] * (pa - pb);
-            let le1 = self.kle[i] * pa;
-            let le2 = self.kle[i] * pb;
-            let yv = if variable { y } else { self.freeze[i] };
-            let va = (self.cap_v[i] + self.a1[i] * yv).max(self.min_v1[i]);
-            let vb = (self.rod_v[i] - self.a2[i] * yv).max(self.min_v2[i]);
-            let be = self.be[i];
-            dx[2][i] = be / va * (q1[i] - self.a1[i] * v - li - le1);
-            dx[3][i] = be / vb * (-q2[i] + self.a2[i] * v + li - le2);
-            es[i] = self.end_stop(i, y, v);
-            st[i] = (v / self.vs[i]).powi(2);
+            qli[i] = self.kli[i] * (pa - pb);
+            qle1[i] = self.kle[i] * pa;
+            qle2[i] = self.kle[i] * pb;
+            let yv = if variable { x[0][i] } else { self.freeze[i] };
+            v1[i] = (self.cap_v[i] + self.a1[i] * yv).max(self.min_v1[i]);
+            v2[i] = (self.rod_v[i] - self.a2[i] * yv).max(self.min_v2[i]);
+        }
+        for i in 0..L {
+            let (v, be) = (x[1][i], self.be[i]);
+            (r1[i], r2[i]) = (be / v1[i], be / v2[i]);
+            dx[2][i] = r1[i] * (q1[i] - self.a1[i] * v - qli[i] - qle1[i]);
+            dx[3][i] = r2[i] * (-q2[i] + self.a2[i] * v + qli[i] - qle2[i]);
+        }
+        for i in 0..L {
+            es[i] = self.end_stop(i, x[0][i], x[1][i]);
+        }
+        for i in 0..L {
+            let v = x[1][i];
+            // `(v/vs).powi(2)` is `(v/vs)·(v/vs)` exactly (one rounded product).
+            let r = v / self.vs[i];
+            st[i] = r * r;
             z[i] = v / self.eps[i];
-            (v1[i], v2[i]) = (va, vb);
-            (qli[i], qle1[i], qle2[i]) = (li, le1, le2);
         }
 
         // Pass 2: friction (libm where the scalar model calls it) and the rarer branches.
@@ -334,8 +346,7 @@ impl<const L: usize> TwoChamberLanes<L> {
             } else {
                 self.models[i].valve_flows_m3_s(xv[i], p1[i], p2[i])
             };
-            let exact = self.laminar && !square_safe;
-            if exact || p1[i] != x[2][i] || p2[i] != x[3][i] {
+            if self.laminar && !square_safe {
                 let xi = [x[0][i], x[1][i], x[2][i], x[3][i], x[4][i], x[5][i]];
                 let flows = ChamberFlows {
                     q1,
@@ -346,6 +357,19 @@ impl<const L: usize> TwoChamberLanes<L> {
                 };
                 (dx[2][i], dx[3][i]) =
                     self.models[i].oil_state_rates(&xi, (p1[i], p2[i]), (v1[i], v2[i]), &flows);
+                continue;
+            }
+            // A chamber in the floor's band or cavitating (`p != s`, common for the return
+            // chamber near the tank pressure): `TwoChamberModel::oil_state_rates`' other form,
+            // with the same `βe/V` quotient.
+            let (be, v) = (self.be[i], x[1][i]);
+            if p1[i] != x[2][i] {
+                let factor = ((p1[i] - x[2][i]) / be).exp();
+                dx[2][i] = r1[i] * (factor * (q1 - qli[i] - qle1[i]) - self.a1[i] * v);
+            }
+            if p2[i] != x[3][i] {
+                let factor = ((p2[i] - x[3][i]) / be).exp();
+                dx[3][i] = r2[i] * (factor * (-q2 + qli[i] - qle2[i]) + self.a2[i] * v);
             }
         }
 
@@ -381,7 +405,8 @@ impl<const L: usize> TwoChamberLanes<L> {
             p2[i] = self.pressure(i, x[3][i]);
             let (y, v) = (x[0][i], x[1][i]);
             es[i] = self.end_stop(i, y, v);
-            st[i] = (v / self.vs[i]).powi(2);
+            let r = v / self.vs[i];
+            st[i] = r * r;
             z[i] = v / self.eps[i];
         }
         let mut fr = [0.0; L];
