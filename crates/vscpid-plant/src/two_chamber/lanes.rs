@@ -561,7 +561,8 @@ mod tests {
         })
     }
 
-    /// Every lane equals the scalar model bit for bit, for every structure of the model and
+    /// Every lane equals the scalar model bit for bit, for every structure of the model (and a
+    /// friction whose `tanh` band is wider than its Stribeck band) and
     /// states in every regime: both spool directions and at the stroke limit, cavitation and
     /// the pressure floor's band, both end stops, the friction near and far from `v = 0`,
     /// pressure differences past the orifice's square-safe range, NaN.
@@ -588,6 +589,12 @@ mod tests {
             TwoChamberSpec {
                 valve_dynamics: ValveDynamics::None,
                 end_stops: false,
+                ..TwoChamberSpec::paper_defaults()
+            },
+            // A `tanh` band wider than the Stribeck one: states that need the `tanh` alone.
+            TwoChamberSpec {
+                friction_smoothing_velocity_m_s: 0.05,
+                stribeck_velocity_m_s: 1e-3,
                 ..TwoChamberSpec::paper_defaults()
             },
         ];
