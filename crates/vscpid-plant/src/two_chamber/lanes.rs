@@ -212,7 +212,6 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// `Plant::derivatives` of each lane's model (the model does not use the load's rate).
     #[inline]
     pub fn derivatives(&self, x: &[[f64; L]; 6], load_n: &[f64; L], dx: &mut [[f64; L]; 6]) {
-        let mut xv = [0.0; L];
         let mut p1 = [0.0; L];
         let mut p2 = [0.0; L];
         let mut v1 = [0.0; L];
@@ -220,26 +219,22 @@ impl<const L: usize> TwoChamberLanes<L> {
         let mut qli = [0.0; L];
         let mut qle1 = [0.0; L];
         let mut qle2 = [0.0; L];
-        let mut st = [0.0; L];
-        let mut z = [0.0; L];
         let mut es = [0.0; L];
         let mut r1 = [0.0; L];
         let mut r2 = [0.0; L];
 
         // Pass 1a: the spool.
         let sat = self.saturation;
+        let xv = self.spool_positions(&x[4]);
         match self.spool_kind {
             SpoolKind::None => {
-                xv = self.command;
                 dx[4] = [0.0; L];
                 dx[5] = [0.0; L];
             }
             SpoolKind::FirstOrder => {
                 for i in 0..L {
-                    let x4 = x[4][i];
-                    dx[4][i] = (self.command[i] - x4) / self.tau[i];
+                    dx[4][i] = (self.command[i] - x[4][i]) / self.tau[i];
                     dx[5][i] = 0.0;
-                    xv[i] = if sat { clamp_sym(x4, self.xmax[i]) } else { x4 };
                 }
             }
             SpoolKind::SecondOrder => {
@@ -259,7 +254,6 @@ impl<const L: usize> TwoChamberLanes<L> {
                     } else {
                         accel
                     };
-                    xv[i] = if sat { clamp_sym(x4, xmax) } else { x4 };
                 }
             }
         }
@@ -326,27 +320,16 @@ impl<const L: usize> TwoChamberLanes<L> {
         for i in 0..L {
             es[i] = self.end_stop(i, x[0][i], x[1][i]);
         }
-        for i in 0..L {
-            let v = x[1][i];
-            // `(v/vs).powi(2)` is `(v/vs)·(v/vs)` exactly (one rounded product).
-            let r = v / self.vs[i];
-            st[i] = r * r;
-            z[i] = v / self.eps[i];
-        }
 
         // Pass 2: friction (libm where the scalar model calls it) and the rarer branches.
-        let mut fr = [0.0; L];
+        let fr = self.frictions(&x[1]);
         for i in 0..L {
-            fr[i] = self.friction(i, x[1][i], st[i], z[i]);
             let square_safe = self.pl[i] <= SQUARE_SAFE_PA
                 && dpa[i].abs() <= SQUARE_SAFE_PA
                 && dpb[i].abs() <= SQUARE_SAFE_PA;
-            let (q1, q2) = if !self.laminar || square_safe {
-                (q1[i], q2[i])
-            } else {
-                self.models[i].valve_flows_m3_s(xv[i], p1[i], p2[i])
-            };
             if self.laminar && !square_safe {
+                // Where the scalar orifice takes `hypot`: the scalar model's flows and rates.
+                let (q1, q2) = self.models[i].valve_flows_m3_s(xv[i], p1[i], p2[i]);
                 let xi = [x[0][i], x[1][i], x[2][i], x[3][i], x[4][i], x[5][i]];
                 let flows = ChamberFlows {
                     q1,
@@ -365,11 +348,11 @@ impl<const L: usize> TwoChamberLanes<L> {
             let (be, v) = (self.be[i], x[1][i]);
             if p1[i] != x[2][i] {
                 let factor = ((p1[i] - x[2][i]) / be).exp();
-                dx[2][i] = r1[i] * (factor * (q1 - qli[i] - qle1[i]) - self.a1[i] * v);
+                dx[2][i] = r1[i] * (factor * (q1[i] - qli[i] - qle1[i]) - self.a1[i] * v);
             }
             if p2[i] != x[3][i] {
                 let factor = ((p2[i] - x[3][i]) / be).exp();
-                dx[3][i] = r2[i] * (factor * (-q2 + qli[i] - qle2[i]) + self.a2[i] * v);
+                dx[3][i] = r2[i] * (factor * (-q2[i] + qli[i] - qle2[i]) + self.a2[i] * v);
             }
         }
 
@@ -385,34 +368,16 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// pressures, end stops and the friction's arguments vectorised; the friction per lane; the
     /// acceleration and the load pressure of eq. (1) vectorised).
     pub fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
-        let mut xv = [0.0; L];
+        let xv = self.spool_positions(&x[4]);
         let mut p1 = [0.0; L];
         let mut p2 = [0.0; L];
-        let mut st = [0.0; L];
-        let mut z = [0.0; L];
         let mut es = [0.0; L];
-        let sat = self.saturation;
         for i in 0..L {
-            // `TwoChamberModel::spool_position_m`.
-            let x4 = x[4][i];
-            let limited = if sat { clamp_sym(x4, self.xmax[i]) } else { x4 };
-            xv[i] = if self.spool_kind == SpoolKind::None {
-                self.command[i]
-            } else {
-                limited
-            };
             p1[i] = self.pressure(i, x[2][i]);
             p2[i] = self.pressure(i, x[3][i]);
-            let (y, v) = (x[0][i], x[1][i]);
-            es[i] = self.end_stop(i, y, v);
-            let r = v / self.vs[i];
-            st[i] = r * r;
-            z[i] = v / self.eps[i];
+            es[i] = self.end_stop(i, x[0][i], x[1][i]);
         }
-        let mut fr = [0.0; L];
-        for i in 0..L {
-            fr[i] = self.friction(i, x[1][i], st[i], z[i]);
-        }
+        let fr = self.frictions(&x[1]);
         for i in 0..L {
             let (pa, pb) = (p1[i], p2[i]);
             let acceleration = self.acceleration(i, x[0][i], (pa, pb), fr[i], load_n[i], es[i]);
@@ -430,6 +395,36 @@ impl<const L: usize> TwoChamberLanes<L> {
                 spool_position_m: xv[i],
             };
         }
+    }
+
+    /// `TwoChamberModel::spool_position_m` of every lane, from the spool states `x4`.
+    #[inline(always)]
+    fn spool_positions(&self, x4: &[f64; L]) -> [f64; L] {
+        if self.spool_kind == SpoolKind::None {
+            return self.command;
+        }
+        let mut xv = *x4;
+        if self.saturation {
+            for i in 0..L {
+                xv[i] = clamp_sym(x4[i], self.xmax[i]);
+            }
+        }
+        xv
+    }
+
+    /// `TwoChamberModel::friction_force_n` of every lane at velocities `v`: the arguments
+    /// `(v/vs)²` and `v/v_eps` vectorised, then [`Self::friction`] lane by lane.
+    #[inline(always)]
+    fn frictions(&self, v: &[f64; L]) -> [f64; L] {
+        let mut st = [0.0; L];
+        let mut z = [0.0; L];
+        for i in 0..L {
+            // `(v/vs).powi(2)` is `(v/vs)·(v/vs)` exactly (one rounded product).
+            let r = v[i] / self.vs[i];
+            st[i] = r * r;
+            z[i] = v[i] / self.eps[i];
+        }
+        core::array::from_fn(|i| self.friction(i, v[i], st[i], z[i]))
     }
 
     /// `TwoChamberModel::chamber_pressure_pa` of lane `i` at oil state `s`, its branches as
