@@ -230,8 +230,8 @@ def c_loop(tmp, args, flags, tag):
 
 
 def numba_model():
-    """The paper model's right-hand side under numba @njit, `rhs(t, seg, x, u, dx)`, and the
-    controller's constants."""
+    """The paper model's right-hand side and VSCPID under numba @njit: `rhs(t, seg, x, u, dx)`
+    and `spool(t, x)`, the spool command (m) VSCPID (eq. (8), u in mm) holds from sample `t`."""
     from numba import njit
 
     n = cs.N
@@ -286,14 +286,27 @@ def numba_model():
         dx[2] = (-g * kc * K * x[0] - (g * kc * B + g * a * a + kom) * x[1]
                  - (g * kc * M + bom) * x[2] + g * a * kq * u - g * kc * fl - dfl / M)
 
-    return rhs, (AMP, FREQ, KP, KD, L1, L2, H)
+    @njit(cache=False)
+    def spool(t, x):
+        w = 2.0 * math.pi * FREQ
+        s, c = math.sin(w * t), math.cos(w * t)
+        e1 = x[0] - (0.0 + AMP * s)
+        e2 = x[1] - AMP * w * c
+        e3 = x[2] - (-AMP * w * w * s)
+        sl = L1 * e1 + L2 * e2 + e3
+        sg = 1.0 if sl > 0.0 else (-1.0 if sl < 0.0 else 0.0)
+        v = -(KP * e1 + KD * e2) + -(H * sg)
+        u = 1e6 if v > 1e6 else (-1e6 if v < -1e6 else v)
+        return u * 1e-3
+
+    return rhs, spool
 
 
 def numba_loop(args):
     """The same loop in Python under numba @njit (compiled once, then timed)."""
     from numba import njit
 
-    rhs, (AMP, FREQ, KP, KD, L1, L2, H) = numba_model()
+    rhs, control = numba_model()
 
     @njit(cache=False)
     def run(rate, substeps, last, ys):
@@ -325,16 +338,7 @@ def numba_loop(args):
                     for i in range(3):
                         x[i] += sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
                     tt = tn
-            w = 2.0 * math.pi * FREQ
-            s, c = math.sin(w * t), math.cos(w * t)
-            e1 = x[0] - (0.0 + AMP * s)
-            e2 = x[1] - AMP * w * c
-            e3 = x[2] - (-AMP * w * w * s)
-            sl = L1 * e1 + L2 * e2 + e3
-            sg = 1.0 if sl > 0.0 else (-1.0 if sl < 0.0 else 0.0)
-            v = -(KP * e1 + KD * e2) + -(H * sg)
-            u = 1e6 if v > 1e6 else (-1e6 if v < -1e6 else v)
-            spool = u * 1e-3
+            spool = control(t, x)
             ys[k] = x[0]
 
     last = max(0, math.ceil(args.duration * args.rate - 1e-9))
@@ -377,7 +381,7 @@ def integrator_sweep(args):
     4 RK4 substeps per sample with the fewest right-hand sides (numba, the same closed loop)."""
     from numba import njit
 
-    rhs, (AMP, FREQ, KP, KD, L1, L2, H) = numba_model()
+    rhs, control = numba_model()
 
     @njit(cache=False)
     def run(a, b, c, substeps, rate, last, ys):
@@ -408,16 +412,7 @@ def integrator_sweep(args):
                             acc += b[st] * kk[st, i]
                         x[i] += h * acc
                     tt = tn
-            w = 2.0 * math.pi * FREQ
-            sn, cn = math.sin(w * t), math.cos(w * t)
-            e1 = x[0] - (0.0 + AMP * sn)
-            e2 = x[1] - AMP * w * cn
-            e3 = x[2] - (-AMP * w * w * sn)
-            sl = L1 * e1 + L2 * e2 + e3
-            sg = 1.0 if sl > 0.0 else (-1.0 if sl < 0.0 else 0.0)
-            v = -(KP * e1 + KD * e2) + -(H * sg)
-            u = 1e6 if v > 1e6 else (-1e6 if v < -1e6 else v)
-            spool = u * 1e-3
+            spool = control(t, x)
             ys[k] = x[0]
 
     last = max(0, math.ceil(args.duration * args.rate - 1e-9))
