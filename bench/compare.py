@@ -4,14 +4,18 @@
 In one invocation (extends bench/compare_scipy.py, whose SciPy loop and vscpid scenario it reuses):
 
 1. writes a plain C loop of the same closed loop: the paper model of
-   `crates/vscpid-plant/src/paper.rs` (eq. (3), the branch constants precomputed as
+   `crates/vscpid-plant/src/paper.rs` (eq. (3) term by term, the branch constants precomputed as
    `PaperModel::new` does), the ramped 2000 N load step at 1 s evaluated at every RK4 stage, the
    sinusoidal reference, VSCPID of eq. (8) with the paper's gains (u in mm), 10 kHz zero-order
    hold, 4 RK4 substeps per sample whose boundaries are `t0 + k (t1 - t0)/n` as in
    `crates/vscpid-ode/src/rk4.rs`; no outputs besides the position per sample, no metrics.
-   Compiled twice: `cc -O3 -march=native` (what a user writes; GCC then contracts `a*b + c` into
-   FMA instructions, so its bits differ from vscpid's) and the same with `-ffp-contract=off`
-   (the same IEEE operations as vscpid: its trajectory must agree to the bit);
+   Compiled as `cc -O3 -march=native` (what a user writes, the reference of the ratios) and with
+   `-ffp-contract=off`; then the same loop with eq. (3) in vscpid's evaluation order
+   (`-DVSCPID_ORDER`, `PaperModel::derivatives`: the same equation, a shorter dependency chain)
+   with and without `-ffp-contract=off`. The `-ffp-contract=off` build of vscpid's order does
+   the same IEEE operations as vscpid: its trajectory must agree to the bit. The others round
+   differently (GCC contracts `a*b + c` into FMA instructions by default), so they agree to a
+   tolerance;
 2. the same loop in Python with numba `@njit` (numba, numpy and scipy are installed into a
    temporary virtual environment when missing; without network the numba row is skipped with a
    message);
@@ -86,12 +90,16 @@ static const double LOAD_T = 1.0, LOAD_F = 2000.0, LOAD_RAMP = 1.0e-3;
 static const double AMP = 0.05, FREQ = 1.0;
 static const double KP = 1000.0, KD = 80.0, L1 = 200.0, L2 = 1.0, H = 2.0;
 
-typedef struct { double ps_eff, floor, cdw_root, half_cdw, root, gamma, area; } Branch;
+typedef struct {
+    double ps_eff, floor, cdw_root, half_cdw, root, gamma, area, inv_area, gacr, ga2k;
+} Branch;
 static Branch br[2];
 static double k_over_m, b_over_m;
 
 static void setup(void) {
     double n = A2 / A1, n3 = n * n * n, cdw = CD * W;
+    k_over_m = K / M;
+    b_over_m = B / M;
     for (int d = 0; d < 2; d++) {
         double ps_eff = d == 0 ? PS - n * P0 : PS - P0 / n;
         double gain = d == 0 ? 1.0 : n3;
@@ -104,9 +112,10 @@ static void setup(void) {
         br[d].root = root;
         br[d].gamma = BETA / (M * volume);
         br[d].area = d == 0 ? A1 : A2;
+        br[d].inv_area = d == 0 ? 1.0 / A1 : -1.0 / A2;
+        br[d].gacr = br[d].gamma * br[d].area * (cdw * root);
+        br[d].ga2k = br[d].gamma * br[d].area * br[d].area + k_over_m;
     }
-    k_over_m = K / M;
-    b_over_m = B / M;
 }
 
 /* A kink at the end `seg` of the interval being integrated is taken from the left, as the
@@ -127,6 +136,27 @@ static void load(double t, double seg, double *f, double *df) {
     }
 }
 
+#ifdef VSCPID_ORDER
+/* vscpid's evaluation order of the same eq. (3) (PaperModel::derivatives): F = A pL factored
+   out of the Kc terms, pL = F (1/A), Kc = (c/margin) sqrt(margin); a shorter dependency chain and
+   one division fewer. */
+static void rhs(double t, double seg, const double *x, double u, double *dx) {
+    double fl, dfl;
+    load(t, seg, &fl, &dfl);
+    double f = (M * x[2] + B * x[1]) + (K * x[0] + fl);
+    const Branch *b = u < 0.0 ? &br[1] : &br[0];
+    double pl = f * b->inv_area;
+    double d = b->ps_eff - pl;
+    double margin = d > b->floor ? d : b->floor;
+    double sq = sqrt(margin);
+    double kc = b->half_cdw * fabs(u) * b->root / margin * sq;
+    double linear = -b->ga2k * x[1] - b_over_m * x[2] - dfl / M;
+    dx[0] = x[1];
+    dx[1] = x[2];
+    dx[2] = (linear + b->gacr * u * sq) - b->gamma * f * kc;
+}
+#else
+/* Eq. (3) term by term, as a user writes it from the paper. */
 static void rhs(double t, double seg, const double *x, double u, double *dx) {
     double fl, dfl;
     load(t, seg, &fl, &dfl);
@@ -145,6 +175,7 @@ static void rhs(double t, double seg, const double *x, double u, double *dx) {
     dx[2] = -g * kc * K * x[0] - (g * kc * B + g * a * a + k_over_m) * x[1]
             - (g * kc * M + b_over_m) * x[2] + g * a * kq * u - g * kc * fl - dfl / M;
 }
+#endif
 
 static void rk4(double t, double h, double seg, double *x, double u) {
     double k1[3], k2[3], k3[3], k4[3], tmp[3], half = 0.5 * h;
@@ -499,7 +530,12 @@ def main():
         y_c, t_c = c_loop(tmp, args, [], "native")
         rows.append(("plain C loop, cc -O3 -march=native", y_c, t_c, "tol"))
         y_c0, t_c0 = c_loop(tmp, args, ["-ffp-contract=off"], "nofma")
-        rows.append(("plain C loop, -O3 -march=native -ffp-contract=off", y_c0, t_c0, "exact"))
+        rows.append(("plain C loop, -O3 -march=native -ffp-contract=off", y_c0, t_c0, "tol"))
+        y_v, t_v = c_loop(tmp, args, ["-DVSCPID_ORDER"], "order")
+        rows.append(("C loop in vscpid's evaluation order, -O3 -march=native", y_v, t_v, "tol"))
+        y_v0, t_v0 = c_loop(tmp, args, ["-DVSCPID_ORDER", "-ffp-contract=off"], "order-nofma")
+        rows.append(("C loop in vscpid's evaluation order, -ffp-contract=off", y_v0, t_v0,
+                     "exact"))
         if HAVE_NUMBA:
             y_nb, t_nb = numba_loop(args)
             rows.append(("numba @njit loop", y_nb, t_nb, "tol"))

@@ -1,31 +1,42 @@
-//! The hot-path speed-ups must not change a single number:
+//! The hot-path speed-ups must not change a number beyond rounding:
 //!
-//! * `PaperModel::derivatives` (constants hoisted into `new`) equals, bit for bit, eq. (3)
-//!   written with the public `load_pressure` and `coefficients` (the reference form);
+//! * `PaperModel::derivatives` (constants hoisted into `new`, the latency-short evaluation
+//!   order of its docs) equals eq. (3) written term by term with the public `load_pressure` and
+//!   `coefficients` (the reference form): `x1' = x2` and `x2' = x3` bit for bit, `x3'` to 1e-14 relative to
+//!   the sum of the magnitudes of eq. (3)'s terms (rounding: a few units in the last place);
 //! * the PID's cached `exp(-dt/τ)` factors give the same outputs as factors recomputed at every
 //!   update.
 
 use vscpid_bench::paper_model;
 use vscpid_plant::{Direction, PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput};
 
-/// Eq. (3) from the public building blocks, as `derivatives` was first written.
-fn reference(model: &PaperModel, x: &[f64; 3], input: &PlantInput) -> [f64; 3] {
+/// Eq. (3) from the public building blocks, as `derivatives` was first written, and the sum of
+/// the magnitudes of `x3'`'s terms (the scale of its rounding error).
+fn reference(model: &PaperModel, x: &[f64; 3], input: &PlantInput) -> ([f64; 3], f64) {
     let s = model.params().spec();
     let (m, b, k) = (s.mass_kg, s.viscous_damping_n_s_per_m, s.stiffness_n_per_m);
     let u = input.spool_command_m;
     let fl = input.load_force_n;
     let c = model.coefficients(model.load_pressure(x, fl, Direction::from_spool(u)), u);
     let (g, a) = (c.gamma, c.area_m2);
-    [
-        x[1],
-        x[2],
-        -g * c.kc * k * x[0]
-            - (g * c.kc * b + g * a * a + k / m) * x[1]
-            - (g * c.kc * m + b / m) * x[2]
-            + g * a * c.kq * u
-            - g * c.kc * fl
-            - input.load_force_rate_n_per_s / m,
-    ]
+    let terms = [
+        -g * c.kc * k * x[0],
+        -(g * c.kc * b + g * a * a + k / m) * x[1],
+        -(g * c.kc * m + b / m) * x[2],
+        g * a * c.kq * u,
+        -g * c.kc * fl,
+        -input.load_force_rate_n_per_s / m,
+    ];
+    let dx3 = -g * c.kc * k * x[0]
+        - (g * c.kc * b + g * a * a + k / m) * x[1]
+        - (g * c.kc * m + b / m) * x[2]
+        + g * a * c.kq * u
+        - g * c.kc * fl
+        - input.load_force_rate_n_per_s / m;
+    (
+        [x[1], x[2], dx3],
+        terms.iter().map(|t| t.abs()).sum::<f64>(),
+    )
 }
 
 /// A small deterministic generator (xorshift64*), uniform in `[-1, 1)`.
@@ -40,7 +51,9 @@ impl Rng {
     }
 }
 
-fn check(model: &PaperModel) {
+/// The largest error of `x3'` relative to its terms' scale over random states and inputs.
+fn check(model: &PaperModel) -> f64 {
+    let mut worst = 0.0f64;
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     for i in 0..20_000 {
         let x = [0.1 * rng.next(), 0.5 * rng.next(), 50.0 * rng.next()];
@@ -56,22 +69,25 @@ fn check(model: &PaperModel) {
         };
         let mut dx = [0.0; 3];
         model.derivatives(0.0, &x, &input, &mut dx);
-        let r = reference(model, &x, &input);
-        for j in 0..3 {
-            assert_eq!(
-                dx[j].to_bits(),
-                r[j].to_bits(),
-                "component {j} at x = {x:?}, input = {input:?}: {} vs {}",
-                dx[j],
-                r[j]
-            );
+        let (r, scale) = reference(model, &x, &input);
+        for j in 0..2 {
+            assert_eq!(dx[j].to_bits(), r[j].to_bits(), "component {j}");
         }
+        let rel = (dx[2] - r[2]).abs() / scale;
+        worst = worst.max(rel);
+        assert!(
+            rel <= 1e-14,
+            "x3' at x = {x:?}, input = {input:?}: {} vs {} (scale {scale:e})",
+            dx[2],
+            r[2]
+        );
     }
+    worst
 }
 
 #[test]
-fn derivatives_equal_the_reference_form_bit_for_bit() {
-    check(&paper_model());
+fn derivatives_equal_the_reference_form_to_rounding() {
+    let mut worst = check(&paper_model());
     // A non-zero return pressure and other parameters (the floor and both branches move).
     let spec = PaperParamsSpec {
         return_pressure_pa: 3.0e5,
@@ -79,7 +95,13 @@ fn derivatives_equal_the_reference_form_bit_for_bit() {
         mass_kg: 37.0,
         ..PaperParamsSpec::paper_eq23()
     };
-    check(&PaperModel::new(PaperParams::try_new(spec).expect("valid")));
+    worst = worst.max(check(&PaperModel::new(
+        PaperParams::try_new(spec).expect("valid"),
+    )));
+    // Rounding differs, so some difference must show (the check is not vacuous), and it must
+    // stay at the level of a few units in the last place.
+    assert!(worst > 0.0 && worst < 1e-14, "{worst:e}");
+    eprintln!("worst relative difference: {worst:e}");
 }
 
 /// The PID's cached `exp` factors (computed once per distinct `dt`) give the same outputs as

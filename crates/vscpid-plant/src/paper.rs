@@ -212,10 +212,9 @@ pub struct PaperModel {
 }
 
 /// The state-independent factors of [`PaperModel::coefficients`] for one direction, computed
-/// once by [`PaperModel::new`] with the same expressions, so that [`Plant::derivatives`] gives
-/// bit-for-bit the same result while doing 3 divisions and 1 square root per call instead of
-/// about 9 and 2 (the derivative is most of a paper-model simulation's time; see
-/// `docs/performance.md`).
+/// once by [`PaperModel::new`], so that [`Plant::derivatives`] does 2 divisions (one of them
+/// `FL'/M`) and 1 square root per call instead of about 9 and 2 (the derivative is most of a
+/// paper-model simulation's time; see `docs/performance.md`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct BranchConstants {
     /// Effective supply pressure of the direction (Pa).
@@ -232,6 +231,12 @@ pub(crate) struct BranchConstants {
     pub(crate) gamma: f64,
     /// Driving area `A` (m²).
     pub(crate) area_m2: f64,
+    /// `1/A1` extending, `-1/A2` retracting: `pL = f · inverse_area` in [`Plant::derivatives`].
+    pub(crate) inverse_area: f64,
+    /// `γ A · cdw_root`: the valve term `γ A Kq u` is `gamma_area_cdw_root · u · √Δ`.
+    pub(crate) gamma_area_cdw_root: f64,
+    /// `γ A² + K/M` (1/s²): the part of `x2`'s coefficient that does not depend on `Kc`.
+    pub(crate) gamma_area2_k_over_m: f64,
 }
 
 impl PaperModel {
@@ -240,6 +245,7 @@ impl PaperModel {
         let s = params.spec;
         let n = params.area_ratio();
         let n3 = n * n * n;
+        let k_over_m = s.stiffness_n_per_m / s.mass_kg;
         let branch = |direction: Direction| {
             let ps_eff = params.effective_supply_pa(direction);
             let (gain, volume, area) = match direction {
@@ -252,20 +258,28 @@ impl PaperModel {
             };
             let cdw = s.discharge_coefficient * s.area_gradient_m;
             let root = (2.0 * gain / (s.oil_density_kg_per_m3 * (1.0 + n3))).sqrt();
+            let gamma = s.bulk_modulus_pa / (s.mass_kg * volume);
+            let inverse_area = match direction {
+                Direction::Extension => 1.0 / s.cap_area_m2,
+                Direction::Retraction => -1.0 / s.rod_side_area_m2,
+            };
             BranchConstants {
                 ps_eff,
                 floor: PRESSURE_MARGIN_FLOOR_FRACTION * ps_eff,
                 cdw_root: cdw * root,
                 half_cdw: 0.5 * cdw,
                 root,
-                gamma: s.bulk_modulus_pa / (s.mass_kg * volume),
+                gamma,
                 area_m2: area,
+                inverse_area,
+                gamma_area_cdw_root: gamma * area * (cdw * root),
+                gamma_area2_k_over_m: gamma * area * area + k_over_m,
             }
         };
         Self {
             params,
             branches: [branch(Direction::Extension), branch(Direction::Retraction)],
-            k_over_m: s.stiffness_n_per_m / s.mass_kg,
+            k_over_m,
             b_over_m: s.viscous_damping_n_s_per_m / s.mass_kg,
             area_ratio: n,
         }
@@ -397,34 +411,44 @@ impl Plant<3> for PaperModel {
 
     /// Eq. (3) (extension) or its retraction counterpart, with `d = -γ Kc FL - FL'/M` and no
     /// uncertainty term `f`. The spool command is used as is (the paper has no saturation).
-    /// [`crate::PaperLanes`] evaluates the same arithmetic for several models at once.
+    ///
+    /// **Evaluation order.** With the force `F = M x3 + B x2 + K x1 + FL = A pL` (the force
+    /// balance of eq. (2)), eq. (3) is, exactly in real arithmetic,
+    ///
+    /// `x3' = (-(γ A² + K/M) x2 - (B/M) x3 - FL'/M + γ A Kq u) - γ F Kc`,
+    ///
+    /// with `Kq = cdw_root · √Δ`, `Kc = (½ Cd w |u| root / Δ) · √Δ` (as `1/√Δ = √Δ/Δ`) and
+    /// `pL = F · (1/A)`. This is what is computed. The chain from the state to `x3'` is
+    /// `F → pL → Δ → √Δ → Kc → x3'`, with a multiplication in place of the division `F/A` and
+    /// the division by `Δ` beside the square root instead of after it: a single run is bound by
+    /// this chain's latency, a batch by the divider, which now does one division and one root
+    /// per call instead of two divisions and a root (`docs/performance.md`). The result differs
+    /// from eq. (3) written term by term (with [`PaperModel::coefficients`], kept for Theorem 1)
+    /// by rounding only: a few units in the last place of the largest term, tested at `1e-14`
+    /// relative to the sum of the terms' magnitudes. [`crate::PaperLanes`] evaluates the same
+    /// arithmetic for several models at once, bit for bit.
     fn derivatives(&self, _t_s: f64, x: &[f64; 3], input: &PlantInput, dx: &mut [f64; 3]) {
         let s = &self.params.spec;
         let (m, b, k) = (s.mass_kg, s.viscous_damping_n_s_per_m, s.stiffness_n_per_m);
         let u = input.spool_command_m;
         let fl = input.load_force_n;
-        // The arithmetic of `coefficients(load_pressure(..), u)`, with the state-independent
-        // factors taken from `self.branches` (bit-for-bit equal; a test checks it).
-        let f = m * x[2] + b * x[1] + k * x[0] + fl;
-        let (br, pl) = match Direction::from_spool(u) {
-            Direction::Extension => (&self.branches[0], f / s.cap_area_m2),
-            Direction::Retraction => (&self.branches[1], -f / s.rod_side_area_m2),
+        let f = (m * x[2] + b * x[1]) + (k * x[0] + fl);
+        let br = match Direction::from_spool(u) {
+            Direction::Extension => &self.branches[0],
+            Direction::Retraction => &self.branches[1],
         };
-        let margin = (br.ps_eff - pl).max(br.floor);
-        let margin = if margin.is_nan() { br.floor } else { margin };
+        let pl = f * br.inverse_area;
+        let d = br.ps_eff - pl;
+        // `max(Δ, floor)`, and the floor for a NaN `Δ` (NaN compares false).
+        let margin = if d > br.floor { d } else { br.floor };
         let sq = margin.sqrt();
-        let kq = br.cdw_root * sq;
-        let kc = br.half_cdw * u.abs() * br.root / sq;
-        let g = br.gamma;
-        let a = br.area_m2;
+        let kc = br.half_cdw * u.abs() * br.root / margin * sq;
+        let linear = -br.gamma_area2_k_over_m * x[1]
+            - self.b_over_m * x[2]
+            - input.load_force_rate_n_per_s / m;
         dx[0] = x[1];
         dx[1] = x[2];
-        dx[2] = -g * kc * k * x[0]
-            - (g * kc * b + g * a * a + self.k_over_m) * x[1]
-            - (g * kc * m + self.b_over_m) * x[2]
-            + g * a * kq * u
-            - g * kc * fl
-            - input.load_force_rate_n_per_s / m;
+        dx[2] = (linear + br.gamma_area_cdw_root * u * sq) - br.gamma * f * kc;
     }
 
     /// An ideal load step `ΔF` at fixed `(y, y', pL)` changes `M y'' = A pL - B y' - K y - FL`

@@ -10,11 +10,11 @@
 //!
 //! **Same bits.** Lane `i` of [`PaperLanes::derivatives`] performs the operations of
 //! [`PaperModel`]'s `Plant::derivatives` in the same order, with the factors that are constant
-//! over a sample interval (`γA`, `γA²`, `½ Cd w |xv| root`, the signed area) formed once per
-//! interval by the same expressions; the only rewritten operation is the retraction branch's
-//! `pL = −f/A2`, computed as `f/(−A2)`, which IEEE 754 defines to be the same number (the
-//! quotient of the magnitudes is rounded symmetrically). A test compares every lane with the
-//! scalar model bit for bit.
+//! over a sample interval (`γ A cdw_root u`, `½ Cd w |xv| root`, the branch's constants) formed
+//! once per interval by the same expressions. The outputs' retraction branch computes
+//! `pL = −f/A2` as `f/(−A2)`, which IEEE 754 defines to be the same number (the quotient of
+//! the magnitudes is rounded symmetrically). A test compares every lane with the scalar model
+//! bit for bit.
 
 use crate::lanes::PlantLanes;
 #[cfg(not(feature = "std"))]
@@ -30,18 +30,19 @@ pub struct PaperLanes<const L: usize> {
     mass: [f64; L],
     damping: [f64; L],
     stiffness: [f64; L],
-    k_over_m: [f64; L],
     b_over_m: [f64; L],
     // The active branch of each lane, set by `hold_spool`.
     spool: [f64; L],
     divisor: [f64; L],
+    inverse_area: [f64; L],
     ps_eff: [f64; L],
     floor: [f64; L],
-    cdw_root: [f64; L],
     kc_factor: [f64; L],
     gamma: [f64; L],
-    gamma_area: [f64; L],
-    gamma_area2: [f64; L],
+    /// `γ A cdw_root u`.
+    valve_gain: [f64; L],
+    /// `γ A² + K/M`.
+    gamma_area2_k_over_m: [f64; L],
     // For the outputs: `ps`, `p0`, `n = A2/A1`, `n²`, `n³` (as `PaperModel` forms them).
     ps: [f64; L],
     p0: [f64; L],
@@ -59,17 +60,16 @@ impl<const L: usize> PaperLanes<L> {
             mass: core::array::from_fn(|i| spec(i).mass_kg),
             damping: core::array::from_fn(|i| spec(i).viscous_damping_n_s_per_m),
             stiffness: core::array::from_fn(|i| spec(i).stiffness_n_per_m),
-            k_over_m: core::array::from_fn(|i| models[i].k_over_m),
             b_over_m: core::array::from_fn(|i| models[i].b_over_m),
             spool: [0.0; L],
             divisor: [1.0; L],
+            inverse_area: [1.0; L],
             ps_eff: [0.0; L],
             floor: [0.0; L],
-            cdw_root: [0.0; L],
             kc_factor: [0.0; L],
             gamma: [0.0; L],
-            gamma_area: [0.0; L],
-            gamma_area2: [0.0; L],
+            valve_gain: [0.0; L],
+            gamma_area2_k_over_m: [0.0; L],
             ps: core::array::from_fn(|i| spec(i).supply_pressure_pa),
             p0: core::array::from_fn(|i| spec(i).return_pressure_pa),
             n: core::array::from_fn(|i| models[i].area_ratio),
@@ -99,13 +99,13 @@ impl<const L: usize> PaperLanes<L> {
             };
             self.spool[i] = u;
             self.divisor[i] = divisor;
+            self.inverse_area[i] = br.inverse_area;
             self.ps_eff[i] = br.ps_eff;
             self.floor[i] = br.floor;
-            self.cdw_root[i] = br.cdw_root;
             self.kc_factor[i] = br.half_cdw * u.abs() * br.root;
             self.gamma[i] = br.gamma;
-            self.gamma_area[i] = br.gamma * br.area_m2;
-            self.gamma_area2[i] = br.gamma * br.area_m2 * br.area_m2;
+            self.valve_gain[i] = br.gamma_area_cdw_root * u;
+            self.gamma_area2_k_over_m[i] = br.gamma_area2_k_over_m;
         }
     }
 
@@ -139,25 +139,22 @@ impl<const L: usize> PaperLanes<L> {
         for i in 0..L {
             let (m, b, k) = (self.mass[i], self.damping[i], self.stiffness[i]);
             let (x0, x1, x2) = (x[0][i], x[1][i], x[2][i]);
-            let fl = load_n[i];
-            let f = m * x2 + b * x1 + k * x0 + fl;
-            let pl = f / self.divisor[i];
+            let f = (m * x2 + b * x1) + (k * x0 + load_n[i]);
+            let pl = f * self.inverse_area[i];
             let d = self.ps_eff[i] - pl;
-            // `d.max(floor)` with the NaN guard of the scalar model: NaN compares false.
+            // `max(Δ, floor)` with the NaN guard of the scalar model: NaN compares false.
             let margin = if d > self.floor[i] { d } else { self.floor[i] };
             let sq = margin.sqrt();
-            let kq = self.cdw_root[i] * sq;
-            let kc = self.kc_factor[i] / sq;
-            let g = self.gamma[i];
-            let rate_over_m = if RATE { load_rate[i] / m } else { 0.0 };
+            let kc = self.kc_factor[i] / margin * sq;
+            let linear = -self.gamma_area2_k_over_m[i] * x1 - self.b_over_m[i] * x2;
+            let linear = if RATE {
+                linear - load_rate[i] / m
+            } else {
+                linear
+            };
             dx[0][i] = x1;
             dx[1][i] = x2;
-            dx[2][i] = -g * kc * k * x0
-                - (g * kc * b + self.gamma_area2[i] + self.k_over_m[i]) * x1
-                - (g * kc * m + self.b_over_m[i]) * x2
-                + self.gamma_area[i] * kq * self.spool[i]
-                - g * kc * fl
-                - rate_over_m;
+            dx[2][i] = (linear + self.valve_gain[i] * sq) - self.gamma[i] * f * kc;
         }
     }
 }
