@@ -78,14 +78,22 @@ impl FloatExt for f64 {
 mod tests {
     use super::FloatExt;
 
-    /// Against the inherent (std) methods: `sqrt` and `powi` bit for bit, the others to 2 ulps.
+    /// Against the inherent (std) methods: `sqrt` bit for bit; `powi` bit for bit where it is
+    /// one rounding (`n` in -1..=2, the model uses `n = 2`) and to `|n|` ulps beyond (std's
+    /// `powi` has unspecified precision: with a constant exponent an optimised build multiplies
+    /// in another order than the libcall does); the others to 2 ulps.
     #[test]
     fn libm_methods_match_std() {
         let mut x = 1.0e-6_f64;
         while x < 1.0e6 {
             assert_eq!(FloatExt::sqrt(x), f64::sqrt(x));
-            for n in [-3, -1, 0, 1, 2, 3, 7] {
+            for n in [-1, 0, 1, 2] {
                 assert_eq!(FloatExt::powi(x, n), f64::powi(x, n), "{x}^{n}");
+            }
+            for n in [-3, 3, 7] {
+                let (a, b) = (FloatExt::powi(x, n), f64::powi(x, n));
+                let ulps = f64::from(n.unsigned_abs()) * f64::EPSILON * b.abs();
+                assert!((a - b).abs() <= ulps, "{x}^{n}: {a:e} vs {b:e}");
             }
             let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
             assert!(close(FloatExt::exp(-x.min(700.0)), f64::exp(-x.min(700.0))));
