@@ -130,6 +130,11 @@ impl Sensing {
     }
 
     /// Measures the plant outputs at one sample (no allocation).
+    ///
+    /// Inlined, so that ideal sensing is a few register moves in the caller: out of line, the
+    /// caller re-read the returned struct with wider loads than the callee's stores, which the
+    /// CPU cannot forward (a measured stall of most of `finish_sample`'s time in a batch).
+    #[inline]
     pub fn measure(&mut self, truth: &PlantOutputs) -> Measured {
         match self {
             Self::Ideal => Measured {
@@ -139,43 +144,47 @@ impl Sensing {
                 cap_pressure_pa: truth.cap_pressure_pa,
                 rod_pressure_pa: truth.rod_pressure_pa,
             },
-            Self::Realistic(s) => {
-                let mut y = truth.position_m;
-                if let Some(n) = &s.noise {
-                    y += n.sample(&mut s.rng);
-                }
-                if s.resolution_m > 0.0 {
-                    y = (y / s.resolution_m).round() * s.resolution_m;
-                }
-                // A non-finite `y` (from a non-finite plant state) leaves the filter as it was;
-                // the controller then sees the non-finite position and faults.
-                let (v, a) = match s.filter.as_mut().map(|f| f.update(y)) {
-                    Some(Ok(e)) => (e.velocity, e.acceleration),
-                    _ => (f64::NAN, f64::NAN),
-                };
-                let (p1, p2) = if s.pressure_sensing {
-                    let mut noisy = |p: Option<f64>| {
-                        p.map(|p| {
-                            p + s
-                                .pressure_noise
-                                .as_ref()
-                                .map_or(0.0, |n| n.sample(&mut s.rng))
-                        })
-                    };
-                    (noisy(truth.cap_pressure_pa), noisy(truth.rod_pressure_pa))
-                } else {
-                    (None, None)
-                };
-                // The controller sees the measured (noisy, quantised) position itself, and the
-                // estimator's velocity and acceleration.
-                Measured {
-                    position_m: y,
-                    velocity_m_s: v,
-                    acceleration_m_s2: a,
-                    cap_pressure_pa: p1,
-                    rod_pressure_pa: p2,
-                }
-            }
+            Self::Realistic(s) => Self::measure_realistic(s, truth),
+        }
+    }
+
+    /// [`Sensing::measure`] of realistic sensing.
+    #[inline(never)]
+    fn measure_realistic(s: &mut RealisticSensor, truth: &PlantOutputs) -> Measured {
+        let mut y = truth.position_m;
+        if let Some(n) = &s.noise {
+            y += n.sample(&mut s.rng);
+        }
+        if s.resolution_m > 0.0 {
+            y = (y / s.resolution_m).round() * s.resolution_m;
+        }
+        // A non-finite `y` (from a non-finite plant state) leaves the filter as it was;
+        // the controller then sees the non-finite position and faults.
+        let (v, a) = match s.filter.as_mut().map(|f| f.update(y)) {
+            Some(Ok(e)) => (e.velocity, e.acceleration),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let (p1, p2) = if s.pressure_sensing {
+            let mut noisy = |p: Option<f64>| {
+                p.map(|p| {
+                    p + s
+                        .pressure_noise
+                        .as_ref()
+                        .map_or(0.0, |n| n.sample(&mut s.rng))
+                })
+            };
+            (noisy(truth.cap_pressure_pa), noisy(truth.rod_pressure_pa))
+        } else {
+            (None, None)
+        };
+        // The controller sees the measured (noisy, quantised) position itself, and the
+        // estimator's velocity and acceleration.
+        Measured {
+            position_m: y,
+            velocity_m_s: v,
+            acceleration_m_s2: a,
+            cap_pressure_pa: p1,
+            rod_pressure_pa: p2,
         }
     }
 }
