@@ -55,6 +55,7 @@ impl<P, const N: usize> OdeSystem<N> for HeldInput<'_, P>
 where
     P: Plant<N>,
 {
+    #[inline(always)]
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
         let mut input = PlantInput {
             spool_command_m: self.spool_m,
