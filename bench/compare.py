@@ -24,9 +24,9 @@ In one invocation (extends bench/compare_scipy.py, whose SciPy loop and vscpid s
 4. vscpid: `vscpid run` for the trajectory, `vscpid bench --scenario FILE --json` for the
    per-run time (thread CPU time; metrics on) and the per-run time of the same run in a
    lockstep batch of 8 (`batched_run_s`, what a Monte Carlo study of it pays per run);
-5. checks that every trajectory agrees with vscpid's (max |dy| <= `--tolerance-m`, the
-   `-ffp-contract=off` C loop exactly), prints per-run times and ratios; exits 1 on
-   disagreement.
+5. checks that every trajectory agrees with vscpid's (max |dy| <= `--tolerance-m`; the C loop
+   in vscpid's order built with `-ffp-contract=off` exactly), prints per-run times and ratios;
+   exits 1 on disagreement.
 
 Every time is CPU time of the timing thread/process (best of `--repeats`), measured one after the
 other in this invocation: on a shared machine read the ratios, and note the load it prints.
@@ -137,9 +137,9 @@ static void load(double t, double seg, double *f, double *df) {
 }
 
 #ifdef VSCPID_ORDER
-/* vscpid's evaluation order of the same eq. (3) (PaperModel::derivatives): F = A pL factored
-   out of the Kc terms, pL = F (1/A), Kc = (c/margin) sqrt(margin); a shorter dependency chain and
-   one division fewer. */
+/* vscpid's evaluation order of the same eq. (3) (PaperModel::derivatives): the force F
+   (= A1 pL extending, -A2 pL retracting) factored out of the Kc terms, pL = F (1/A1) or
+   F (-1/A2), Kc = (c/margin) sqrt(margin); a shorter dependency chain and one division fewer. */
 static void rhs(double t, double seg, const double *x, double u, double *dx) {
     double fl, dfl;
     load(t, seg, &fl, &dfl);

@@ -2,13 +2,19 @@
 //!
 //! * `PaperModel::derivatives` (constants hoisted into `new`, the latency-short evaluation
 //!   order of its docs) equals eq. (3) written term by term with the public `load_pressure` and
-//!   `coefficients` (the reference form): `x1' = x2` and `x2' = x3` bit for bit, `x3'` to 1e-14 relative to
-//!   the sum of the magnitudes of eq. (3)'s terms (rounding: a few units in the last place);
+//!   `coefficients` (the reference form): `x1' = x2` and `x2' = x3` bit for bit, `x3'` within
+//!   the rounding of the two evaluation orders, `ε · S · (16 + 4 |pL|/Δ)` with `S` the sum of the
+//!   magnitudes of eq. (3)'s terms and `Δ` the valve's pressure margin (both forms form `pL` with
+//!   one rounding, and `Δ = ps − pL` magnifies its relative error by `|pL|/Δ`, up to about 100
+//!   at the 1 % floor; `Kq ∝ √Δ` and `Kc ∝ 1/√Δ` pass half of it on);
 //! * the PID's cached `exp(-dt/τ)` factors give the same outputs as factors recomputed at every
 //!   update.
 
 use vscpid_bench::paper_model;
-use vscpid_plant::{Direction, PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput};
+use vscpid_plant::{
+    Direction, PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput,
+    PRESSURE_MARGIN_FLOOR_FRACTION,
+};
 
 /// Eq. (3) from the public building blocks, as `derivatives` was first written, and the sum of
 /// the magnitudes of `x3'`'s terms (the scale of its rounding error).
@@ -51,12 +57,17 @@ impl Rng {
     }
 }
 
-/// The largest error of `x3'` relative to its terms' scale over random states and inputs.
-fn check(model: &PaperModel) -> f64 {
+/// The largest error of `x3'` as a fraction of its rounding bound (module docs) over random
+/// states and inputs, a quarter of them with the load pressure near the margin's floor; and the
+/// number of states whose margin was within 5 % of `ps_eff`.
+fn check(model: &PaperModel) -> (f64, usize) {
+    let s = *model.params().spec();
+    let (m, b, k) = (s.mass_kg, s.viscous_damping_n_s_per_m, s.stiffness_n_per_m);
     let mut worst = 0.0f64;
+    let mut near_floor = 0;
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
-    for i in 0..20_000 {
-        let x = [0.1 * rng.next(), 0.5 * rng.next(), 50.0 * rng.next()];
+    for i in 0..40_000 {
+        let mut x = [0.1 * rng.next(), 0.5 * rng.next(), 50.0 * rng.next()];
         let input = PlantInput {
             // Every tenth sample exactly closed, to hit the `xv = 0` branch.
             spool_command_m: if i % 10 == 0 {
@@ -67,27 +78,45 @@ fn check(model: &PaperModel) -> f64 {
             load_force_n: 5.0e3 * rng.next(),
             load_force_rate_n_per_s: 1.0e6 * rng.next(),
         };
+        let direction = Direction::from_spool(input.spool_command_m);
+        let ps_eff = model.params().effective_supply_pa(direction);
+        if i % 4 == 1 {
+            // `pL` at a margin of 0.3 %..5 % of `ps_eff` (around the 1 % floor): `y''` from the
+            // force balance `A1 pL` (extending) or `-A2 pL` (retracting).
+            let pl = ps_eff * (1.0 - (0.0265 + 0.0235 * rng.next()));
+            let force = match direction {
+                Direction::Extension => s.cap_area_m2 * pl,
+                Direction::Retraction => -s.rod_side_area_m2 * pl,
+            };
+            x[2] = (force - b * x[1] - k * x[0] - input.load_force_n) / m;
+        }
         let mut dx = [0.0; 3];
         model.derivatives(0.0, &x, &input, &mut dx);
         let (r, scale) = reference(model, &x, &input);
         for j in 0..2 {
             assert_eq!(dx[j].to_bits(), r[j].to_bits(), "component {j}");
         }
-        let rel = (dx[2] - r[2]).abs() / scale;
-        worst = worst.max(rel);
+        let pl = model.load_pressure(&x, input.load_force_n, direction);
+        let margin = (ps_eff - pl).max(PRESSURE_MARGIN_FLOOR_FRACTION * ps_eff);
+        if margin < 0.05 * ps_eff {
+            near_floor += 1;
+        }
+        let bound = f64::EPSILON * scale * (16.0 + 4.0 * pl.abs() / margin);
+        let ratio = (dx[2] - r[2]).abs() / bound;
+        worst = worst.max(ratio);
         assert!(
-            rel <= 1e-14,
-            "x3' at x = {x:?}, input = {input:?}: {} vs {} (scale {scale:e})",
+            ratio <= 1.0,
+            "x3' at x = {x:?}, input = {input:?}: {} vs {} (bound {bound:e})",
             dx[2],
             r[2]
         );
     }
-    worst
+    (worst, near_floor)
 }
 
 #[test]
 fn derivatives_equal_the_reference_form_to_rounding() {
-    let mut worst = check(&paper_model());
+    let (mut worst, mut near) = check(&paper_model());
     // A non-zero return pressure and other parameters (the floor and both branches move).
     let spec = PaperParamsSpec {
         return_pressure_pa: 3.0e5,
@@ -95,13 +124,14 @@ fn derivatives_equal_the_reference_form_to_rounding() {
         mass_kg: 37.0,
         ..PaperParamsSpec::paper_eq23()
     };
-    worst = worst.max(check(&PaperModel::new(
-        PaperParams::try_new(spec).expect("valid"),
-    )));
-    // Rounding differs, so some difference must show (the check is not vacuous), and it must
-    // stay at the level of a few units in the last place.
-    assert!(worst > 0.0 && worst < 1e-14, "{worst:e}");
-    eprintln!("worst relative difference: {worst:e}");
+    let (w, n) = check(&PaperModel::new(PaperParams::try_new(spec).expect("valid")));
+    worst = worst.max(w);
+    near += n;
+    // The states near the floor were reached, and rounding differs, so some difference shows
+    // (the check is not vacuous).
+    assert!(near > 10_000, "{near} states near the floor");
+    assert!(worst > 0.0, "{worst:e}");
+    eprintln!("worst difference: {worst:.3} of the bound; {near} states near the floor");
 }
 
 /// The PID's cached `exp` factors (computed once per distinct `dt`) give the same outputs as

@@ -21,7 +21,9 @@ pub(crate) trait FloatExt {
     /// `sqrt(self² + other²)` without undue overflow.
     fn hypot(self, other: Self) -> Self;
     /// `self^n` by binary powering (the algorithm of compiler-rt's `__powidf2`, which `std`'s
-    /// `powi` calls), so the result has the same bits as with `std`.
+    /// `powi` calls when it is not expanded inline): the same bits as `std` where the result is
+    /// one rounding (`n` in -1..=2, what the models use), within `|n|` ulps otherwise (an
+    /// optimised build may expand a constant exponent in another order).
     fn powi(self, n: i32) -> Self;
 }
 

@@ -412,21 +412,24 @@ impl Plant<3> for PaperModel {
     /// Eq. (3) (extension) or its retraction counterpart, with `d = -γ Kc FL - FL'/M` and no
     /// uncertainty term `f`. The spool command is used as is (the paper has no saturation).
     ///
-    /// **Evaluation order.** With the force `F = M x3 + B x2 + K x1 + FL = A pL` (the force
-    /// balance of eq. (2)), eq. (3) is, exactly in real arithmetic,
+    /// **Evaluation order.** With the force `F = M x3 + B x2 + K x1 + FL` (`A1 pL` extending,
+    /// `-A2 pL` retracting: the force balance of eq. (2)), eq. (3) is, exactly in real arithmetic,
     ///
     /// `x3' = (-(γ A² + K/M) x2 - (B/M) x3 - FL'/M + γ A Kq u) - γ F Kc`,
     ///
     /// with `Kq = cdw_root · √Δ`, `Kc = (½ Cd w |u| root / Δ) · √Δ` (as `1/√Δ = √Δ/Δ`) and
-    /// `pL = F · (1/A)`. This is what is computed. The chain from the state to `x3'` is
+    /// `pL = F · (1/A1)` or `F · (-1/A2)`. This is what is computed. The chain from the state to `x3'` is
     /// `F → pL → Δ → √Δ → Kc → x3'`, with a multiplication in place of the division `F/A` and
     /// the division by `Δ` beside the square root instead of after it: a single run is bound by
     /// this chain's latency, a batch by the divider, which now does one division and one root
     /// per call instead of two divisions and a root (`docs/performance.md`). The result differs
     /// from eq. (3) written term by term (with [`PaperModel::coefficients`], kept for Theorem 1)
-    /// by rounding only: a few units in the last place of the largest term, tested at `1e-14`
-    /// relative to the sum of the terms' magnitudes. [`crate::PaperLanes`] evaluates the same
-    /// arithmetic for several models at once, bit for bit.
+    /// by rounding only. Both forms round `pL` once, and `Δ = ps − pL` magnifies that error by
+    /// `|pL|/Δ` (up to about 100 at the 1 % floor), so the difference is tested against
+    /// `ε · S · (16 + 4 |pL|/Δ)` with `S` the sum of the terms' magnitudes: a few units in the
+    /// last place of `S` for most states, about 1e-14 of `S` at the floor.
+    /// [`crate::PaperLanes`] evaluates the same arithmetic for several models at once, bit for
+    /// bit.
     fn derivatives(&self, _t_s: f64, x: &[f64; 3], input: &PlantInput, dx: &mut [f64; 3]) {
         let s = &self.params.spec;
         let (m, b, k) = (s.mass_kg, s.viscous_damping_n_s_per_m, s.stiffness_n_per_m);
