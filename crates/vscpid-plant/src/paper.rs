@@ -446,9 +446,12 @@ impl Plant<3> for PaperModel {
         let margin = if d > br.floor { d } else { br.floor };
         let sq = margin.sqrt();
         let kc = br.half_cdw * u.abs() * br.root / margin * sq;
-        let linear = -br.gamma_area2_k_over_m * x[1]
-            - self.b_over_m * x[2]
-            - input.load_force_rate_n_per_s / m;
+        // `FL'/M`, not divided out where `FL' = ±0` (every sample but a load ramp's): `±0/M` is
+        // that zero itself (`M > 0`), so the result is the same number, and the divider is left
+        // to the chain's own division and root.
+        let rate = input.load_force_rate_n_per_s;
+        let rate_over_m = if rate == 0.0 { rate } else { rate / m };
+        let linear = -br.gamma_area2_k_over_m * x[1] - self.b_over_m * x[2] - rate_over_m;
         dx[0] = x[1];
         dx[1] = x[2];
         dx[2] = (linear + br.gamma_area_cdw_root * u * sq) - br.gamma * f * kc;
