@@ -23,9 +23,6 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
     /// The reason, for the caller to run the models one at a time instead.
     fn try_new(models: &[Self::Model; L]) -> Result<Self, &'static str>;
 
-    /// The model of each lane.
-    fn models(&self) -> &[Self::Model; L];
-
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval
     /// (zero-order hold), as `PlantInput::spool_command_m`.
     fn hold_spool(&mut self, spool_m: &[f64; L]);

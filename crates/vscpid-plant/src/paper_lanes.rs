@@ -205,10 +205,6 @@ impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
         Ok(Self::new(models))
     }
 
-    fn models(&self) -> &[PaperModel; L] {
-        PaperLanes::models(self)
-    }
-
     fn hold_spool(&mut self, spool_m: &[f64; L]) {
         PaperLanes::hold_spool(self, spool_m);
     }

@@ -196,11 +196,6 @@ impl<const L: usize> TwoChamberLanes<L> {
         Some(lanes)
     }
 
-    /// The model of each lane.
-    pub fn models(&self) -> &[TwoChamberModel; L] {
-        &self.models
-    }
-
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         for (i, &u) in spool_m.iter().enumerate() {
@@ -501,10 +496,6 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
             "two-chamber models of different structure (valve dynamics, saturation, pressure \
              floor, laminar orifice, variable volumes or end stops)",
         )
-    }
-
-    fn models(&self) -> &[TwoChamberModel; L] {
-        TwoChamberLanes::models(self)
     }
 
     fn hold_spool(&mut self, spool_m: &[f64; L]) {
