@@ -83,11 +83,7 @@ pub fn run_lockstep(
         if chunk.len() > 1 && compatible(chunk) {
             out.extend(batch(chunk, needs));
         } else {
-            out.extend(
-                chunk
-                    .iter()
-                    .map(|(p, i)| run_classified_prepared(p, *i, needs)),
-            );
+            out.extend(lane_by_lane(chunk, needs));
         }
     }
     out

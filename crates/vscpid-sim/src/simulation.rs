@@ -211,9 +211,13 @@ where
             }
             Load::Held(f) => (f, 0.0),
         };
-        self.held.load_force_n = f;
-        self.held.load_force_rate_n_per_s = df;
-        let truth = plant.outputs(&self.x, &self.held);
+        // The held input under the new load (`finish_sample` stores it).
+        let input = PlantInput {
+            load_force_n: f,
+            load_force_rate_n_per_s: df,
+            ..self.held
+        };
+        let truth = plant.outputs(&self.x, &input);
         self.finish_sample(reference_sample, (f, df), truth)
     }
 
