@@ -63,18 +63,28 @@ fn check(scenarios: &[Scenario], needs: MetricNeeds) -> usize {
     failed
 }
 
-#[test]
-fn batched_runs_equal_single_runs_bit_for_bit() {
-    // 11 runs: one full batch and a padded one; the same load instant (the uniform load path).
-    let scenarios: Vec<Scenario> = (0..11).map(|j| variant(j, 0.2)).collect();
+/// [`check`] on the scenarios `make(j, load_time_s)`: 11 runs (one full batch and a padded one)
+/// with the load at `load_time_s` in every lane (the uniform load path) and every metric, of which
+/// at least one but not all diverge; then one batch with the load at `first_s + step_s · j` in
+/// lane `j` (the per-lane load path), core metrics.
+fn check_batches(
+    make: impl Fn(usize, f64) -> Scenario,
+    load_time_s: f64,
+    (first_s, step_s): (f64, f64),
+) {
+    let scenarios: Vec<Scenario> = (0..11).map(|j| make(j, load_time_s)).collect();
     let failed = check(&scenarios, MetricNeeds::ALL);
     assert!(failed >= 1, "the diverging lane must be covered");
     assert!(failed < scenarios.len());
-    // Load steps at different instants in one batch (the per-lane load path), core metrics.
     let scenarios: Vec<Scenario> = (0..LANES)
-        .map(|j| variant(j, 0.1 + 0.02 * j as f64))
+        .map(|j| make(j, first_s + step_s * j as f64))
         .collect();
     check(&scenarios, MetricNeeds::CORE);
+}
+
+#[test]
+fn batched_runs_equal_single_runs_bit_for_bit() {
+    check_batches(variant, 0.2, (0.1, 0.02));
 }
 
 /// The two-chamber model in lockstep: every lane equals its scalar run bit for bit (drawn
@@ -92,14 +102,7 @@ fn batched_two_chamber_runs_equal_single_runs_bit_for_bit() {
         }
         s
     };
-    let scenarios: Vec<Scenario> = (0..11).map(|j| two_chamber(j, 0.15)).collect();
-    let failed = check(&scenarios, MetricNeeds::ALL);
-    assert!(failed >= 1, "the diverging lane must be covered");
-    assert!(failed < scenarios.len());
-    let scenarios: Vec<Scenario> = (0..LANES)
-        .map(|j| two_chamber(j, 0.1 + 0.01 * j as f64))
-        .collect();
-    check(&scenarios, MetricNeeds::CORE);
+    check_batches(two_chamber, 0.15, (0.1, 0.01));
 }
 
 #[test]
