@@ -128,8 +128,9 @@ fn bench_model<P: Plant<N>, M: Measurement, const N: usize>(
 
 /// The divider's throughput on this machine: 1000 rounds of one division (or one square root)
 /// in each of 16 independent lanes, per lane and operation = time / 16 000. Every lane model's
-/// right-hand side needs a fixed count of these (paper: 2 divisions and a square root; two-chamber:
-/// 9 divisions and 4 square roots), which no reordering removes: a floor of its cost per lane.
+/// right-hand side needs a fixed count of these (paper: 1 division and a square root, 2 divisions
+/// during a load ramp; two-chamber: 9 divisions and 4 square roots), which no reordering that
+/// keeps its bits removes: a floor of its cost per lane.
 fn bench_divider<M: Measurement>(c: &mut Criterion<M>) {
     const W: usize = 16;
     let mut g = c.benchmark_group("divider_16_lanes_x1000");

@@ -29,7 +29,7 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
 
     /// `dx = f(x)` of every lane under the held spool commands, with load force `load_n[i]`
     /// (N) and its rate `load_rate[i]` (N/s), `None` meaning a zero rate in every lane: in lane
-    /// `i`, the bits of `Plant::derivatives` of `models()[i]` with that input.
+    /// `i`, the bits of `Plant::derivatives` of lane `i`'s model with that input.
     fn derivatives(
         &self,
         x: &[[f64; L]; N],
@@ -39,7 +39,7 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
     );
 
     /// The physical outputs of every lane at state `x` under the held spool commands and load
-    /// force `load_n[i]` (N): in lane `i`, the bits of `Plant::outputs` of `models()[i]` with
+    /// force `load_n[i]` (N): in lane `i`, the bits of `Plant::outputs` of lane `i`'s model with
     /// that input.
     fn outputs(&self, x: &[[f64; L]; N], load_n: &[f64; L], out: &mut [PlantOutputs; L]);
 }
