@@ -13,6 +13,7 @@ use std::hint::black_box;
 
 use criterion::measurement::Measurement;
 use criterion::Criterion;
+use vscpid_bench::divider::{divisions, square_roots};
 use vscpid_bench::{paper_model, two_chamber_model, Held};
 use vscpid_ode::{rk4_step, rk4_step_lanes, LaneSystem};
 use vscpid_plant::{PaperLanes, Plant, PlantInput, PlantLanes, TwoChamberLanes};
@@ -126,37 +127,14 @@ fn bench_model<P: Plant<N>, M: Measurement, const N: usize>(
     g.finish();
 }
 
-/// The divider's throughput on this machine: 1000 rounds of one division (or one square root)
-/// in each of 16 independent lanes, per lane and operation = time / 16 000. Every lane model's
-/// right-hand side needs a fixed count of these (paper: 1 division and a square root, 2 divisions
-/// during a load ramp; two-chamber: 9 divisions and 4 square roots), which no reordering that
-/// keeps its bits removes: a floor of its cost per lane.
+/// The divider's throughput on this machine (`vscpid_bench::divider`): 1000 rounds of one
+/// division (or one square root) in each of 16 independent lanes, per lane and operation =
+/// time / 16 000. Every lane model's right-hand side needs a fixed count of these
+/// (`DividerOps`), which no reordering that keeps its bits removes: a floor of its cost per lane.
 fn bench_divider<M: Measurement>(c: &mut Criterion<M>) {
-    const W: usize = 16;
     let mut g = c.benchmark_group("divider_16_lanes_x1000");
-    let d: [f64; W] = core::array::from_fn(|i| 1.0 + 1e-3 * i as f64);
-    g.bench_function("division", |b| {
-        b.iter(|| {
-            let mut x = black_box([3.0; W]);
-            for _ in 0..1000 {
-                for i in 0..W {
-                    x[i] = (x[i] + 1.0) / d[i];
-                }
-            }
-            black_box(x)
-        })
-    });
-    g.bench_function("square_root", |b| {
-        b.iter(|| {
-            let mut x = black_box([3.0; W]);
-            for _ in 0..1000 {
-                for i in 0..W {
-                    x[i] = (x[i] + d[i]).sqrt();
-                }
-            }
-            black_box(x)
-        })
-    });
+    g.bench_function("division", |b| b.iter(|| divisions(1000)));
+    g.bench_function("square_root", |b| b.iter(|| square_roots(1000)));
     g.finish();
 }
 

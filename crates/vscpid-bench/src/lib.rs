@@ -10,6 +10,10 @@
 //!   [`OdeSystem`] for `rk4_step` / `integrate_rk4`;
 //! * [`paper_model`], [`two_chamber_model`]: the models with the built-in scenarios' parameters;
 //! * [`reproduction_scenarios`], [`dynamic_vscpid`]: the scenarios that are timed;
+//! * [`divider`]: the divider's throughput, and the divisions and square roots per right-hand
+//!   side of each model (the floor of the lanes);
+//! * [`PlantSide`]: the plant side of a lockstep batch alone, replayed from recorded runs (what a
+//!   batched run costs without its per-sample part);
 //! * [`measure`] (feature `criterion`, default): criterion settings and a thread-CPU-time clock
 //!   (`VSCPID_BENCH_CLOCK=cpu`).
 //!
@@ -32,8 +36,12 @@
 //! therefore repeats the workspace lints in its own `[lints]` table with `unsafe_code = "deny"`,
 //! and only `tests/alloc_free.rs` says `#![allow(unsafe_code)]`; everything else here is safe.
 
+pub mod divider;
 #[cfg(feature = "criterion")]
 pub mod measure;
+pub mod plant_side;
+
+pub use plant_side::{paper_plant_of, two_chamber_plant_of, PlantSide};
 
 use vscpid_control::{
     AntiWindup, ControlLaw, ControlOutput, DerivativeMode, NominalModel, OutputLimits, Pid,
@@ -46,7 +54,7 @@ use vscpid_plant::{
     TwoChamberSpec,
 };
 use vscpid_sim::scenario::PlantModelKind;
-use vscpid_sim::{builtin, Scenario};
+use vscpid_sim::{builtin, PreparedScenario, Scenario, SimError};
 
 /// Controller sample period used by the fixtures (s): 1 kHz.
 pub const SAMPLE_PERIOD_S: f64 = 1.0e-3;
@@ -110,6 +118,32 @@ pub fn dynamic_vscpid(model: PlantModelKind, duration_s: f64) -> Scenario {
     s.controllers = vec![s.controllers[idx].clone()];
     s
 }
+
+/// The study runs `vscpid bench` times batched: `paper-dynamic` on `model`, `duration_s` long,
+/// with [`STUDY_PLANTS`] plants that differ as a study's draws do (mass `±40 %`, bulk modulus
+/// `±20 %`), every controller.
+///
+/// # Errors
+/// A scenario that does not validate (not the case for the built-in one).
+pub fn study_plants(
+    model: PlantModelKind,
+    duration_s: f64,
+) -> Result<Vec<PreparedScenario>, SimError> {
+    (0..STUDY_PLANTS)
+        .map(|j| {
+            let mut s = builtin("paper-dynamic").expect("built-in scenario");
+            s.duration_s = duration_s;
+            s.plant.model = model;
+            let f = j as f64 / (STUDY_PLANTS - 1) as f64 - 0.5;
+            s.uncertainty.mass = 1.0 + 0.8 * f;
+            s.uncertainty.bulk_modulus = 1.0 - 0.4 * f;
+            PreparedScenario::new(&s)
+        })
+        .collect()
+}
+
+/// The number of plants of [`study_plants`]: one lockstep batch.
+pub const STUDY_PLANTS: usize = vscpid_sim::batch::LANES;
 
 /// One of the four laws, boxed in an enum so a benchmark can iterate over them.
 #[derive(Clone, Copy, Debug)]

@@ -17,10 +17,15 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use vscpid_bench::{dynamic_vscpid, signal_cycle, Held};
+use vscpid_bench::divider::{divisions, square_roots, DividerOps, DIVIDER_LANES};
+use vscpid_bench::{
+    dynamic_vscpid, paper_plant_of, signal_cycle, study_plants, two_chamber_plant_of, Held,
+    PlantSide,
+};
 use vscpid_ode::rk4_step;
 use vscpid_plant::{
-    PaperModel, PaperParams, Plant, PlantInput, TwoChamberModel, TwoChamberParams, TwoChamberSpec,
+    PaperLanes, PaperModel, PaperParams, Plant, PlantInput, PlantLanes, TwoChamberLanes,
+    TwoChamberModel, TwoChamberParams, TwoChamberSpec,
 };
 use vscpid_sim::batch::{lockstep_unsupported, run_classified_prepared, run_lockstep, LANES};
 use vscpid_sim::scenario::PlantModelKind;
@@ -274,52 +279,97 @@ fn time_scalar(lanes: &[PreparedScenario]) -> Result<()> {
 }
 
 /// Scalar against lockstep-batched per-run times for both models: `paper-dynamic` (1 s, every
-/// controller) with `LANES` different plants (mass `±40 %`, bulk modulus `±20 %`), as in a study.
+/// controller) with `LANES` different plants ([`study_plants`]), as in a study; then the
+/// batch's plant side alone ([`PlantSide`]: the same states, replayed without sensing, law,
+/// metrics), the rest (the per-sample part), and the divider's floor of the plant side
+/// ([`DividerOps`]).
 fn batched_table(repeats: usize) -> Result<String> {
+    let rounds = 20_000;
+    let per_op = |t: f64| t / (rounds * DIVIDER_LANES) as f64;
+    let (division_s, _) = best_of(repeats, || Ok(divisions(rounds)))?;
+    let (root_s, _) = best_of(repeats, || Ok(square_roots(rounds)))?;
+    let (division_s, root_s) = (per_op(division_s), per_op(root_s));
     let mut out = format!(
         "Study throughput: `paper-dynamic`, 1 s simulated, its {} controllers × {LANES} plants \
          (mass, bulk modulus varied), core metrics and outcome, one thread; {}. Batched: \
-         {LANES} runs in lockstep (`vscpid_sim::batch`).\n\n",
+         {LANES} runs in lockstep (`vscpid_sim::batch`). Plant side alone: the same batches' \
+         spool hold, RK4 lanes and outputs, replayed from the recorded runs (the same states, \
+         no sensing, law, metrics); per-sample part: batched minus plant side. Divider floor: \
+         the plant side's divisions and square roots at {:.2} ns and {:.2} ns per lane (16 \
+         independent lanes).\n\n",
         builtin("paper-dynamic")?.controllers.len(),
-        CLOCK.with(|c| c.get()).name()
+        CLOCK.with(|c| c.get()).name(),
+        division_s * 1e9,
+        root_s * 1e9,
     );
     out.push_str(
-        "| model | scalar ms / run | batched ms / run | speed-up |\n|---|---:|---:|---:|\n",
+        "| model | scalar ms / run | batched ms / run | speed-up | plant side alone ms / run \
+         | per-sample part ms / run | divider floor ms / run |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n",
     );
     for model in [PlantModelKind::Paper, PlantModelKind::Twochamber] {
-        let mut lanes = Vec::new();
-        for j in 0..LANES {
-            let mut s = builtin("paper-dynamic")?;
-            s.duration_s = 1.0;
-            s.plant.model = model;
-            let f = j as f64 / (LANES - 1) as f64 - 0.5;
-            s.uncertainty.mass = 1.0 + 0.8 * f;
-            s.uncertainty.bulk_modulus = 1.0 - 0.4 * f;
-            lanes.push(PreparedScenario::new(&s)?);
-        }
+        let lanes = study_plants(model, 1.0)?;
         let runs = (LANES * lanes[0].controller_count()) as f64;
         let (scalar, _) = best_of(repeats, || time_scalar(&lanes))?;
         let name = match model {
             PlantModelKind::Twochamber => "two-chamber",
             _ => "paper (eq. 3)",
         };
-        match lockstep_unsupported(&lanes[0]) {
-            None => {
-                let (batched, _) = best_of(repeats, || time_batched(&lanes))?;
-                out.push_str(&format!(
-                    "| {name} | {:.3} | {:.3} | {:.2}× |\n",
-                    scalar / runs * 1e3,
-                    batched / runs * 1e3,
-                    scalar / batched
-                ));
-            }
-            Some(why) => out.push_str(&format!(
-                "| {name} | {:.3} | – ({why}; a study runs it on the scalar path) | – |\n",
+        if let Some(why) = lockstep_unsupported(&lanes[0]) {
+            out.push_str(&format!(
+                "| {name} | {:.3} | – ({why}; a study runs it on the scalar path) | – | – | – | – |\n",
                 scalar / runs * 1e3
-            )),
+            ));
+            continue;
         }
+        let (batched, _) = best_of(repeats, || time_batched(&lanes))?;
+        let (plant_side, ops) = match model {
+            PlantModelKind::Twochamber => (
+                time_plant_side::<TwoChamberLanes<LANES>, 6>(
+                    &lanes,
+                    repeats,
+                    two_chamber_plant_of,
+                )?,
+                DividerOps::TWO_CHAMBER,
+            ),
+            _ => (
+                time_plant_side::<PaperLanes<LANES>, 3>(&lanes, repeats, paper_plant_of)?,
+                DividerOps::PAPER,
+            ),
+        };
+        let config = lanes[0].run_config();
+        let rhs = (config.last_sample() as usize * config.substeps * 4) as f64;
+        let floor = ops.floor_s(rhs, division_s, root_s);
+        let ms = |t: f64| t / runs * 1e3;
+        out.push_str(&format!(
+            "| {name} | {:.3} | {:.3} | {:.2}× | {:.3} | {:.3} | {:.3} |\n",
+            ms(scalar),
+            ms(batched),
+            scalar / batched,
+            ms(plant_side),
+            ms(batched - plant_side),
+            floor * 1e3,
+        ));
     }
     Ok(out)
+}
+
+/// Time (s) of the plant side alone of every controller's batch of `lanes` ([`PlantSide`]),
+/// recorded outside the timing.
+fn time_plant_side<B: PlantLanes<N, LANES>, const N: usize>(
+    lanes: &[PreparedScenario],
+    repeats: usize,
+    model: impl Fn(&PreparedScenario) -> Option<B::Model> + Copy,
+) -> Result<f64> {
+    let mut total = 0.0;
+    for ci in 0..lanes[0].controller_count() {
+        let runs: [(&PreparedScenario, usize); LANES] = core::array::from_fn(|i| (&lanes[i], ci));
+        let mut side =
+            PlantSide::<B, N, LANES>::record(&runs, model).map_err(anyhow::Error::msg)?;
+        let (t, _) = best_of(repeats, || Ok(side.replay_for_timing()?))?;
+        total += t;
+    }
+    Ok(total)
 }
 
 /// Nanoseconds per update of controller `index` of `s`, as the runner calls it (boxed, `dyn`).

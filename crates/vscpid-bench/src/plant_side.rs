@@ -1,0 +1,167 @@
+//! The plant side of a lockstep batch alone: [`PlantSide`].
+//!
+//! A batched study run (`vscpid_sim::batch`) costs its plant side (holding each lane's spool
+//! command, the lanes' RK4 integration, the outputs at each sample) plus its per-sample part
+//! (sensing, the control law, counters, metrics, outcome). To know how much of a batch each
+//! part takes, and so what a faster per-sample part could at best give, [`PlantSide`] replays
+//! the plant side of real runs with nothing else: it records the spool commands of `L` runs
+//! made one at a time, then integrates the `L` plants in lockstep under those commands, exactly
+//! as a batch does. Because the lanes give the scalar model's bits, the replay retraces the
+//! recorded trajectories bit for bit (`tests/plant_side.rs` checks it), so its cost is that of
+//! the same states, branches and all.
+//!
+//! The replay holds the load at zero: it is for scenarios without a load during the run (a load
+//! step at or after the end, as `vscpid bench`'s 1 s runs of `paper-dynamic`).
+
+use std::hint::black_box;
+
+use vscpid_ode::{integrate_rk4_lanes, LaneSystem, OdeError};
+use vscpid_plant::{PaperModel, Plant, PlantLanes, PlantOutputs, TwoChamberModel};
+use vscpid_sim::scenario::ScenarioPlants;
+use vscpid_sim::{MetricNeeds, PreparedScenario, Recorder};
+
+/// The lanes of a batch under their held spool commands, without load.
+struct Unloaded<'a, B, const L: usize> {
+    lanes: &'a B,
+}
+
+impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for Unloaded<'_, B, L> {
+    #[inline]
+    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
+        self.lanes.derivatives(x, &[0.0; L], None, dx);
+    }
+}
+
+/// The recorded spool commands of `L` runs and their plants, ready to be replayed in lockstep
+/// (see the module docs).
+pub struct PlantSide<B, const N: usize, const L: usize> {
+    lanes: B,
+    x0: [[f64; L]; N],
+    /// `commands[k][i]`: lane `i`'s spool command (m) computed at sample `k`, held until
+    /// sample `k + 1`.
+    commands: Vec<[f64; L]>,
+    /// `positions[k][i]`: lane `i`'s position (m) at sample `k`, as recorded.
+    positions: Vec<[f64; L]>,
+    sample_period_s: f64,
+    substeps: usize,
+}
+
+impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
+    /// Runs controller `runs[i].1` of scenario `runs[i].0` one at a time and records its spool
+    /// commands and positions; `model` gives a scenario's plant (`None` when it is not of this
+    /// lane type). The scenarios must share their timing and have no load at any sample.
+    ///
+    /// # Errors
+    /// The reason, when the runs cannot be replayed together.
+    pub fn record(
+        runs: &[(&PreparedScenario, usize); L],
+        model: impl Fn(&PreparedScenario) -> Option<B::Model>,
+    ) -> Result<Self, String> {
+        let config = *runs[0].0.run_config();
+        let mut models = Vec::with_capacity(L);
+        let mut x0 = [[0.0; L]; N];
+        let samples = config.last_sample() as usize + 1;
+        let mut commands = vec![[0.0; L]; samples];
+        let mut positions = vec![[0.0; L]; samples];
+        for (i, &(p, index)) in runs.iter().enumerate() {
+            if *p.run_config() != config {
+                return Err("the runs do not share their timing".into());
+            }
+            let plant = model(p).ok_or("a plant of another model or with several phases")?;
+            let x: [f64; N] = plant.rest_state(p.scenario().initial_position_m, 0.0);
+            for c in 0..N {
+                x0[c][i] = x[c];
+            }
+            models.push(plant);
+            let mut rec = Recorder::with_capacity(samples);
+            p.run(index, MetricNeeds::CORE, &mut [&mut rec])
+                .map_err(|e| format!("{}: {e}", p.scenario().name))?;
+            if rec.records.len() != samples {
+                return Err(format!("{}: the run stopped early", p.scenario().name));
+            }
+            for (k, r) in rec.records.iter().enumerate() {
+                if r.load_force_n != 0.0 {
+                    return Err(format!(
+                        "{}: a load of {} N at {} s (the replay holds the load at zero)",
+                        p.scenario().name,
+                        r.load_force_n,
+                        r.time_s
+                    ));
+                }
+                commands[k][i] = r.spool_command_m;
+                positions[k][i] = r.plant.position_m;
+            }
+        }
+        let models: [B::Model; L] = models
+            .try_into()
+            .map_err(|_| "wrong number of runs".to_string())?;
+        let lanes = B::try_new(&models).map_err(str::to_string)?;
+        Ok(Self {
+            lanes,
+            x0,
+            commands,
+            positions,
+            sample_period_s: config.sample_period_s(),
+            substeps: config.substeps,
+        })
+    }
+
+    /// The positions (m) of every lane at every sample, as the runs recorded them.
+    pub fn recorded_positions(&self) -> &[[f64; L]] {
+        &self.positions
+    }
+
+    /// Replays the plant side: from the initial states, at every sample interval holds the
+    /// recorded commands, integrates the lanes in lockstep with the runs' RK4 substeps and
+    /// evaluates the outputs at the new sample, as a batch does. Calls `at_sample(k, outputs)`
+    /// at every sample `k ≥ 1`.
+    ///
+    /// # Errors
+    /// As [`integrate_rk4_lanes`] (a bad interval or substep count).
+    pub fn replay(
+        &mut self,
+        mut at_sample: impl FnMut(usize, &[PlantOutputs; L]),
+    ) -> Result<[[f64; L]; N], OdeError> {
+        let mut x = self.x0;
+        let mut failed = [None; L];
+        let mut out = [PlantOutputs::default(); L];
+        let ts = self.sample_period_s;
+        let lanes = &mut self.lanes;
+        for k in 1..self.commands.len() {
+            lanes.hold_spool(&self.commands[k - 1]);
+            let sys = Unloaded { lanes: &*lanes };
+            let (t0, t1) = ((k - 1) as f64 * ts, k as f64 * ts);
+            integrate_rk4_lanes(&sys, t0, t1, self.substeps, &mut x, &mut failed)?;
+            lanes.outputs(&x, &[0.0; L], &mut out);
+            at_sample(k, &out);
+        }
+        Ok(x)
+    }
+
+    /// [`PlantSide::replay`] for timing: the outputs are kept from being optimised away, and
+    /// nothing else is done with them.
+    ///
+    /// # Errors
+    /// As [`PlantSide::replay`].
+    pub fn replay_for_timing(&mut self) -> Result<[[f64; L]; N], OdeError> {
+        self.replay(|_, out| {
+            black_box(out);
+        })
+    }
+}
+
+/// The paper plant of a scenario with one plant phase (for [`PlantSide::record`]).
+pub fn paper_plant_of(p: &PreparedScenario) -> Option<PaperModel> {
+    match p.plants() {
+        ScenarioPlants::Paper(phases) if phases.len() == 1 => Some(phases[0].plant),
+        _ => None,
+    }
+}
+
+/// The two-chamber plant of a scenario with one plant phase (for [`PlantSide::record`]).
+pub fn two_chamber_plant_of(p: &PreparedScenario) -> Option<TwoChamberModel> {
+    match p.plants() {
+        ScenarioPlants::TwoChamber(phases) if phases.len() == 1 => Some(phases[0].plant),
+        _ => None,
+    }
+}
