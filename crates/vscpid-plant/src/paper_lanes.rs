@@ -174,14 +174,20 @@ impl<const L: usize> PaperLanes<L> {
             // `f/A1`, or `-f/A2` as `f/(-A2)` (the same number, see the module docs).
             let p = f / self.divisor[i];
             let (ps, p0, n, n2, n3) = (self.ps[i], self.p0[i], self.n[i], self.n2[i], self.n3[i]);
-            let ext1 = (p + n * p0 + n3 * ps) / (1.0 + n3);
-            let ext2 = p0 + n2 * (ps - ext1);
-            let ret2 = (ps + n2 * p0 + n3 * p) / (1.0 + n3);
-            let ret1 = p0 + (ps - ret2) / n2;
+            // `implied_chamber_pressures` of the held direction: the chamber it solves for
+            // (`p1` extending, `p2` retracting) by one division in either case, then the other.
             let extend = self.divisor[i] > 0.0;
+            let numerator = if extend {
+                p + n * p0 + n3 * ps
+            } else {
+                ps + n2 * p0 + n3 * p
+            };
+            let solved = numerator / (1.0 + n3);
+            let ext2 = p0 + n2 * (ps - solved);
+            let ret1 = p0 + (ps - solved) / n2;
             pl[i] = p;
-            p1[i] = if extend { ext1 } else { ret1 };
-            p2[i] = if extend { ext2 } else { ret2 };
+            p1[i] = if extend { solved } else { ret1 };
+            p2[i] = if extend { ext2 } else { solved };
         }
         for i in 0..L {
             out[i] = PlantOutputs {
