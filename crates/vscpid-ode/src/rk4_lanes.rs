@@ -26,30 +26,66 @@ pub fn rk4_step_lanes<S, const N: usize, const L: usize>(
 ) where
     S: LaneSystem<N, L> + ?Sized,
 {
-    let mut k1 = [[0.0; L]; N];
-    let mut k2 = [[0.0; L]; N];
-    let mut k3 = [[0.0; L]; N];
-    let mut k4 = [[0.0; L]; N];
-    let mut tmp = [[0.0; L]; N];
-    let half = 0.5 * h;
-    let stage = |tmp: &mut [[f64; L]; N], x: &[[f64; L]; N], k: &[[f64; L]; N], c: f64| {
+    Stages::new().step(sys, t, h, x);
+}
+
+/// The stage slopes and the stage state of one RK4 step, kept across the substeps of an
+/// interval: every step overwrites them whole before reading them, so they are zeroed once per
+/// interval instead of once per step (the right-hand side is not inlined, so the compiler
+/// cannot see that and would zero them every step).
+struct Stages<const N: usize, const L: usize> {
+    k1: [[f64; L]; N],
+    k2: [[f64; L]; N],
+    k3: [[f64; L]; N],
+    k4: [[f64; L]; N],
+    tmp: [[f64; L]; N],
+}
+
+impl<const N: usize, const L: usize> Stages<N, L> {
+    #[inline]
+    fn new() -> Self {
+        Self {
+            k1: [[0.0; L]; N],
+            k2: [[0.0; L]; N],
+            k3: [[0.0; L]; N],
+            k4: [[0.0; L]; N],
+            tmp: [[0.0; L]; N],
+        }
+    }
+
+    /// One RK4 step of every lane of `x` (see [`rk4_step_lanes`]).
+    #[inline]
+    fn step<S>(&mut self, sys: &S, t: f64, h: f64, x: &mut [[f64; L]; N])
+    where
+        S: LaneSystem<N, L> + ?Sized,
+    {
+        let Self {
+            k1,
+            k2,
+            k3,
+            k4,
+            tmp,
+        } = self;
+        let half = 0.5 * h;
+        let stage = |tmp: &mut [[f64; L]; N], x: &[[f64; L]; N], k: &[[f64; L]; N], c: f64| {
+            for j in 0..N {
+                for i in 0..L {
+                    tmp[j][i] = x[j][i] + c * k[j][i];
+                }
+            }
+        };
+        sys.rhs(t, x, k1);
+        stage(tmp, x, k1, half);
+        sys.rhs(t + half, tmp, k2);
+        stage(tmp, x, k2, half);
+        sys.rhs(t + half, tmp, k3);
+        stage(tmp, x, k3, h);
+        sys.rhs(t + h, tmp, k4);
+        let sixth = h / 6.0;
         for j in 0..N {
             for i in 0..L {
-                tmp[j][i] = x[j][i] + c * k[j][i];
+                x[j][i] += sixth * (k1[j][i] + 2.0 * k2[j][i] + 2.0 * k3[j][i] + k4[j][i]);
             }
-        }
-    };
-    sys.rhs(t, x, &mut k1);
-    stage(&mut tmp, x, &k1, half);
-    sys.rhs(t + half, &tmp, &mut k2);
-    stage(&mut tmp, x, &k2, half);
-    sys.rhs(t + half, &tmp, &mut k3);
-    stage(&mut tmp, x, &k3, h);
-    sys.rhs(t + h, &tmp, &mut k4);
-    let sixth = h / 6.0;
-    for j in 0..N {
-        for i in 0..L {
-            x[j][i] += sixth * (k1[j][i] + 2.0 * k2[j][i] + 2.0 * k3[j][i] + k4[j][i]);
         }
     }
 }
@@ -82,9 +118,10 @@ where
         return Ok(());
     }
     let mut t = t0;
+    let mut stages = Stages::new();
     for k in 1..=substeps {
         let t_next = substep_end(t0, t1, k, substeps);
-        rk4_step_lanes(sys, t, t_next - t, x);
+        stages.step(sys, t, t_next - t, x);
         // `0 * v` is NaN exactly for a non-finite `v`: one branch-free pass, a scan only when
         // some lane is hit.
         let mut any = false;
