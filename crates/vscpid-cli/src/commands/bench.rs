@@ -3,7 +3,8 @@
 //! RK4 substeps and model fidelity; `--scenario FILE` times one scenario file (used by
 //! `bench/compare_scipy.py` and `bench/compare.py`), alone and as 8 copies in a lockstep batch
 //! (`vscpid_sim::batch`). The default output also compares scalar and batched per-run times of
-//! both models.
+//! both models, with the batch's plant side alone (`vscpid_bench::PlantSide`) and the divider's
+//! floor (`vscpid_bench::divider`): what part of a batch its per-sample work takes.
 //!
 //! Figures are, where Linux provides it, the thread's CPU time (`/proc/thread-self/schedstat`:
 //! time spent descheduled on a loaded machine is not counted) averaged over batches of at least
@@ -46,7 +47,8 @@ them), averaged over at least 0.25 s per figure; else, or with --wall, the best 
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\n\
 A second table gives the per-run time of study runs (8 plants × the controllers), one by one and \
-in lockstep batches of 8.\n\n\
+in lockstep batches of 8, the batches' plant side alone (replayed from the recorded runs) and the \
+divider's floor of that plant side, each the least of --repeats interleaved rounds.\n\n\
 --scenario FILE times every controller of a scenario file instead, alone and batched (--json \
 for one JSON line)."
 )]
@@ -310,33 +312,37 @@ fn batched_table(repeats: usize) -> Result<String> {
     for model in [PlantModelKind::Paper, PlantModelKind::Twochamber] {
         let lanes = study_plants(model, 1.0)?;
         let runs = (LANES * lanes[0].controller_count()) as f64;
-        let (scalar, _) = best_of(repeats, || time_scalar(&lanes))?;
         let name = match model {
             PlantModelKind::Twochamber => "two-chamber",
             _ => "paper (eq. 3)",
         };
         if let Some(why) = lockstep_unsupported(&lanes[0]) {
+            let (scalar, _) = best_of(repeats, || time_scalar(&lanes))?;
             out.push_str(&format!(
                 "| {name} | {:.3} | – ({why}; a study runs it on the scalar path) | – | – | – | – |\n",
                 scalar / runs * 1e3
             ));
             continue;
         }
-        let (batched, _) = best_of(repeats, || time_batched(&lanes))?;
-        let (plant_side, ops) = match model {
+        let (mut sides, ops) = match model {
             PlantModelKind::Twochamber => (
-                time_plant_side::<TwoChamberLanes<LANES>, 6>(
-                    &lanes,
-                    repeats,
-                    two_chamber_plant_of,
-                )?,
+                PlantSides::TwoChamber(record_sides(&lanes, two_chamber_plant_of)?),
                 DividerOps::TWO_CHAMBER,
             ),
             _ => (
-                time_plant_side::<PaperLanes<LANES>, 3>(&lanes, repeats, paper_plant_of)?,
+                PlantSides::Paper(record_sides(&lanes, paper_plant_of)?),
                 DividerOps::PAPER,
             ),
         };
+        // Interleaved, the least of each over `repeats` rounds: the three figures are taken in
+        // the same minutes, and the difference of two is not one slow moment of the machine.
+        let (mut scalar, mut batched, mut plant_side) =
+            (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for _ in 0..repeats {
+            scalar = scalar.min(best_of(1, || time_scalar(&lanes))?.0);
+            batched = batched.min(best_of(1, || time_batched(&lanes))?.0);
+            plant_side = plant_side.min(best_of(1, || sides.replay())?.0);
+        }
         let config = lanes[0].run_config();
         let rhs = (config.last_sample() as usize * config.substeps * 4) as f64;
         let floor = ops.floor_s(rhs, division_s, root_s);
@@ -354,22 +360,43 @@ fn batched_table(repeats: usize) -> Result<String> {
     Ok(out)
 }
 
-/// Time (s) of the plant side alone of every controller's batch of `lanes` ([`PlantSide`]),
-/// recorded outside the timing.
-fn time_plant_side<B: PlantLanes<N, LANES>, const N: usize>(
-    lanes: &[PreparedScenario],
-    repeats: usize,
-    model: impl Fn(&PreparedScenario) -> Option<B::Model> + Copy,
-) -> Result<f64> {
-    let mut total = 0.0;
-    for ci in 0..lanes[0].controller_count() {
-        let runs: [(&PreparedScenario, usize); LANES] = core::array::from_fn(|i| (&lanes[i], ci));
-        let mut side =
-            PlantSide::<B, N, LANES>::record(&runs, model).map_err(anyhow::Error::msg)?;
-        let (t, _) = best_of(repeats, || Ok(side.replay_for_timing()?))?;
-        total += t;
+/// The recorded plant sides of every controller's batch of a model ([`PlantSide`]).
+enum PlantSides {
+    Paper(Vec<PlantSide<PaperLanes<LANES>, 3, LANES>>),
+    TwoChamber(Vec<PlantSide<TwoChamberLanes<LANES>, 6, LANES>>),
+}
+
+impl PlantSides {
+    /// Replays every controller's batch once.
+    fn replay(&mut self) -> Result<()> {
+        match self {
+            Self::Paper(sides) => replay_sides(sides),
+            Self::TwoChamber(sides) => replay_sides(sides),
+        }
     }
-    Ok(total)
+}
+
+/// The plant side of every controller's batch of `lanes`, recorded from the runs one at a time.
+fn record_sides<B: PlantLanes<N, LANES>, const N: usize>(
+    lanes: &[PreparedScenario],
+    model: impl Fn(&PreparedScenario) -> Option<B::Model> + Copy,
+) -> Result<Vec<PlantSide<B, N, LANES>>> {
+    (0..lanes[0].controller_count())
+        .map(|ci| {
+            let runs: [(&PreparedScenario, usize); LANES] =
+                core::array::from_fn(|i| (&lanes[i], ci));
+            PlantSide::record(&runs, model).map_err(anyhow::Error::msg)
+        })
+        .collect()
+}
+
+fn replay_sides<B: PlantLanes<N, LANES>, const N: usize>(
+    sides: &mut [PlantSide<B, N, LANES>],
+) -> Result<()> {
+    for side in sides {
+        black_box(side.replay_for_timing()?);
+    }
+    Ok(())
 }
 
 /// Nanoseconds per update of controller `index` of `s`, as the runner calls it (boxed, `dyn`).
