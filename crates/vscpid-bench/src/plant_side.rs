@@ -10,8 +10,10 @@
 //! recorded trajectories bit for bit (`tests/plant_side.rs` checks it), so its cost is that of
 //! the same states, branches and all.
 //!
-//! The replay holds the load at zero: it is for scenarios without a load during the run (a load
-//! step at or after the end, as `vscpid bench`'s 1 s runs of `paper-dynamic`).
+//! The replay holds the load at zero (and so skips the batch's evaluation of the load per
+//! right-hand side): it is for scenarios without a load during the run, such as `vscpid bench`'s
+//! 1 s runs of `paper-dynamic`, whose load step comes at 1 s. [`PlantSide::record`] refuses
+//! runs with a load at any sample.
 
 use std::hint::black_box;
 
