@@ -1,8 +1,9 @@
 //! The divider's throughput: the floor of the lanes' right-hand sides.
 //!
-//! Every right-hand side of the plant models needs a fixed count of divisions and square roots
-//! ([`DividerOps`]), which no reordering that keeps its bits removes, and the divider's
-//! per-element rate does not grow with the vector width. [`divisions`] and [`square_roots`]
+//! Every right-hand side of the plant models, as the lanes evaluate it, needs a fixed count of
+//! divisions and square roots ([`DividerOps`]), and the divider's per-element rate does not grow
+//! with the vector width. (The two-chamber lanes form the pressure floor band's blend, 2 of their
+//! divisions, in every lane to stay branch-free; the scalar model needs it only in the band.) [`divisions`] and [`square_roots`]
 //! run `rounds` rounds of one operation in each of [`DIVIDER_LANES`] independent lanes (so the
 //! divider's throughput, not its latency, bounds them): their time / (`rounds` ·
 //! `DIVIDER_LANES`) is the cost of one operation per lane.
@@ -53,8 +54,9 @@ impl DividerOps {
         divisions: 1,
         square_roots: 1,
     };
-    /// The two-chamber model as the built-in scenarios configure it (laminar orifices, pressure
-    /// floor, Stribeck friction): the orifices `da/√ra`, `db/√rb` (2 divisions, 4 roots), `βe/V`
+    /// The two-chamber model as the built-in scenarios configure it (second-order valve, laminar
+    /// orifices, pressure floor, Stribeck friction; a first-order valve adds `/τ`), without the
+    /// conditional `(p − s)/βe` of a chamber in the floor's band or cavitating: the orifices `da/√ra`, `db/√rb` (2 divisions, 4 roots), `βe/V`
     /// (2), the floor band's blend in both chambers (2), `v/vs` and `v/v_eps` (2), `F/M` (1).
     pub const TWO_CHAMBER: Self = Self {
         divisions: 9,

@@ -50,14 +50,16 @@ pub struct PlantSide<B, const N: usize, const L: usize> {
 
 impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
     /// Runs controller `runs[i].1` of scenario `runs[i].0` one at a time and records its spool
-    /// commands and positions; `model` gives a scenario's plant (`None` when it is not of this
-    /// lane type). The scenarios must share their timing and have no load at any sample.
+    /// commands and positions; `plant_of` gives a scenario's plant (`None` when it is not of this
+    /// lane type). The scenarios must share their timing and have no load at any sample; the
+    /// replay is then checked once to retrace every recorded position bit for bit.
     ///
     /// # Errors
-    /// The reason, when the runs cannot be replayed together.
+    /// The reason, when the runs cannot be replayed together or the replay does not retrace
+    /// them.
     pub fn record(
         runs: &[(&PreparedScenario, usize); L],
-        model: impl Fn(&PreparedScenario) -> Option<B::Model>,
+        plant_of: impl Fn(&PreparedScenario) -> Option<B::Model>,
     ) -> Result<Self, String> {
         let config = *runs[0].0.run_config();
         let mut models = Vec::with_capacity(L);
@@ -69,7 +71,7 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
             if *p.run_config() != config {
                 return Err("the runs do not share their timing".into());
             }
-            let plant = model(p).ok_or("a plant of another model or with several phases")?;
+            let plant = plant_of(p).ok_or("a plant of another model or with several phases")?;
             let x: [f64; N] = plant.rest_state(p.scenario().initial_position_m, 0.0);
             for c in 0..N {
                 x0[c][i] = x[c];
@@ -98,14 +100,34 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
             .try_into()
             .map_err(|_| "wrong number of runs".to_string())?;
         let lanes = B::try_new(&models).map_err(str::to_string)?;
-        Ok(Self {
+        let mut side = Self {
             lanes,
             x0,
             commands,
-            positions,
+            positions: Vec::new(),
             sample_period_s: config.sample_period_s(),
             substeps: config.substeps,
+        };
+        // The replay must retrace the runs (it would not under a load between samples, which
+        // the records cannot show): checked once here, bit for bit.
+        let mut first_difference = None;
+        side.replay(|k, out| {
+            for (i, o) in out.iter().enumerate() {
+                let want = positions[k][i];
+                if first_difference.is_none() && o.position_m.to_bits() != want.to_bits() {
+                    first_difference = Some((k, i, o.position_m, want));
+                }
+            }
         })
+        .map_err(|e| e.to_string())?;
+        if let Some((k, i, got, want)) = first_difference {
+            return Err(format!(
+                "the replay leaves the recorded run {i} at sample {k} ({got:e} m against \
+                 {want:e} m): the runs are not of the kind it can replay"
+            ));
+        }
+        side.positions = positions;
+        Ok(side)
     }
 
     /// The positions (m) of every lane at every sample, as the runs recorded them.

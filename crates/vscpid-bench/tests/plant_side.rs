@@ -1,4 +1,5 @@
-//! The plant side replayed in lockstep (`PlantSide`) retraces the recorded runs bit for bit: so
+//! The plant side replayed in lockstep (`PlantSide`) retraces the recorded runs bit for bit (as
+//! `PlantSide::record` also checks once): so
 //! `vscpid bench`'s "plant side alone" times the same states and branches as the batch.
 
 use vscpid_bench::{paper_plant_of, study_plants, two_chamber_plant_of, PlantSide, STUDY_PLANTS};

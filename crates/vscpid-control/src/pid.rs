@@ -165,7 +165,7 @@ impl<T: Real> PidState<T> {
 
 /// The `dt`-dependent factors of the derivative filter and of the back-calculation, for the last
 /// `dt` seen: with a constant sample period they cost no `exp` per update (they were 2/3 of the
-/// update's time, see `docs/performance.md`). A pure function of `(config, dt)`, computed with the
+/// update's time, see `docs/performance-history.md`). A pure function of `(config, dt)`, computed with the
 /// same expressions as before, so outputs are bit-for-bit unchanged.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DtFactors<T> {

@@ -11,7 +11,8 @@ use crate::OdeError;
 
 /// `L` systems `x' = f(t, x)` with `N` states each, evaluated together.
 pub trait LaneSystem<const N: usize, const L: usize> {
-    /// Writes `f(t, x)` of every lane into `dx` (`x[component][lane]`).
+    /// Writes `f(t, x)` of every lane into every element of `dx` (`x[component][lane]`; `dx`
+    /// holds stale values on entry).
     fn rhs(&self, t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]);
 }
 
@@ -31,8 +32,9 @@ pub fn rk4_step_lanes<S, const N: usize, const L: usize>(
 
 /// The stage slopes and the stage state of one RK4 step, kept across the substeps of an
 /// interval: every step overwrites them whole before reading them, so they are zeroed once per
-/// interval instead of once per step (the right-hand side is not inlined, so the compiler
-/// cannot see that and would zero them every step).
+/// interval instead of once per step (where the right-hand side is not inlined, the compiler
+/// cannot see that and would zero them every step). [`LaneSystem::rhs`] writes every element of
+/// `dx`, which holds the previous step's values on entry.
 struct Stages<const N: usize, const L: usize> {
     k1: [[f64; L]; N],
     k2: [[f64; L]; N],

@@ -161,8 +161,9 @@ impl<const L: usize> PaperLanes<L> {
 
 impl<const L: usize> PaperLanes<L> {
     /// The outputs of every lane (see [`PlantLanes::outputs`]): `PaperModel`'s `Plant::outputs`
-    /// (`pL` of eq. (1) for the held direction, the chamber pressures it implies), with both
-    /// directions' pressures formed and the held one selected.
+    /// (`pL` of eq. (1) for the held direction, the chamber pressures it implies): the held
+    /// direction's numerator is selected, the chamber it solves for takes one division, and the
+    /// other chamber's two forms are formed and the held one selected.
     #[inline]
     pub fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         let mut pl = [0.0; L];

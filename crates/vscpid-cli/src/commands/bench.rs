@@ -40,7 +40,7 @@ use super::Context;
 #[command(
     long_about = "Measure the simulator on this machine and print a Markdown table: for \
 each plant model at the default sample rate, simulated seconds per second, nanoseconds \
-per controller update and per RK4 substep, with the machine it ran on. Takes a few seconds. \
+per controller update and per RK4 substep, with the machine it ran on. Takes about 8 seconds. \
 Times are the thread's CPU time where Linux provides it (so a loaded machine does not inflate \
 them), averaged over at least 0.25 s per figure; else, or with --wall, the best wall time of \
 --repeats runs.\n\n\
@@ -296,9 +296,9 @@ fn batched_table(repeats: usize) -> Result<String> {
          (mass, bulk modulus varied), core metrics and outcome, one thread; {}. Batched: \
          {LANES} runs in lockstep (`vscpid_sim::batch`). Plant side alone: the same batches' \
          spool hold, RK4 lanes and outputs, replayed from the recorded runs (the same states, \
-         no sensing, law, metrics); per-sample part: batched minus plant side. Divider floor: \
-         the plant side's divisions and square roots at {:.2} ns and {:.2} ns per lane (16 \
-         independent lanes).\n\n",
+         no sensing, law, metrics, load); per-sample part: batched minus plant side. Divider \
+         floor: the right-hand sides' divisions and square roots at {:.2} ns and {:.2} ns per \
+         lane ({DIVIDER_LANES} independent lanes).\n\n",
         builtin("paper-dynamic")?.controllers.len(),
         CLOCK.with(|c| c.get()).name(),
         division_s * 1e9,
