@@ -14,21 +14,9 @@ use std::hint::black_box;
 use criterion::measurement::Measurement;
 use criterion::Criterion;
 use vscpid_bench::divider::{divisions, square_roots};
-use vscpid_bench::{paper_model, two_chamber_model, Held};
-use vscpid_ode::{rk4_step, rk4_step_lanes, LaneSystem};
+use vscpid_bench::{paper_model, two_chamber_model, Held, HeldLanes};
+use vscpid_ode::{rk4_step, rk4_step_lanes};
 use vscpid_plant::{PaperLanes, Plant, PlantInput, PlantLanes, TwoChamberLanes};
-
-/// Lanes under held spool commands and loads (zero load rate).
-struct HeldLanes<B, const L: usize> {
-    lanes: B,
-    load_n: [f64; L],
-}
-
-impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for HeldLanes<B, L> {
-    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
-        self.lanes.derivatives(x, &self.load_n, None, dx);
-    }
-}
 
 const LANES: usize = 8;
 
@@ -47,7 +35,7 @@ fn bench_lanes<B, M: Measurement, const N: usize>(
     let mut lanes = B::try_new(models).expect("one structure");
     lanes.hold_spool(&core::array::from_fn(|j| ins[j % 4].spool_command_m));
     let sys = HeldLanes {
-        lanes,
+        lanes: &lanes,
         load_n: core::array::from_fn(|j| ins[j % 4].load_force_n),
     };
     let x0: [[f64; LANES]; N] =

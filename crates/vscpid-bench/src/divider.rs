@@ -3,8 +3,8 @@
 //! Every right-hand side of the plant models, as the lanes evaluate it, needs a fixed count of
 //! divisions and square roots ([`DividerOps`]), and the divider's per-element rate does not grow
 //! with the vector width. (The two-chamber lanes form the pressure floor band's blend, 2 of their
-//! divisions, in every lane to stay branch-free; the scalar model needs it only in the band.) [`divisions`] and [`square_roots`]
-//! run `rounds` rounds of one operation in each of [`DIVIDER_LANES`] independent lanes (so the
+//! divisions, in every lane to stay branch-free; the scalar model needs it only in the band.)
+//! [`divisions`] and [`square_roots`] run `rounds` rounds of one operation in each of [`DIVIDER_LANES`] independent lanes (so the
 //! divider's throughput, not its latency, bounds them): their time / (`rounds` ·
 //! `DIVIDER_LANES`) is the cost of one operation per lane.
 
@@ -56,8 +56,9 @@ impl DividerOps {
     };
     /// The two-chamber model as the built-in scenarios configure it (second-order valve, laminar
     /// orifices, pressure floor, Stribeck friction; a first-order valve adds `/τ`), without the
-    /// conditional `(p − s)/βe` of a chamber in the floor's band or cavitating: the orifices `da/√ra`, `db/√rb` (2 divisions, 4 roots), `βe/V`
-    /// (2), the floor band's blend in both chambers (2), `v/vs` and `v/v_eps` (2), `F/M` (1).
+    /// conditional `(p − s)/βe` of a chamber in the floor's band or cavitating: the orifices
+    /// `da/√ra`, `db/√rb` (2 divisions, 4 roots), `βe/V` (2), the floor band's blend in both
+    /// chambers (2), `v/vs` and `v/v_eps` (2), `F/M` (1).
     pub const TWO_CHAMBER: Self = Self {
         divisions: 9,
         square_roots: 4,

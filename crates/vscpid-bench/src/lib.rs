@@ -7,7 +7,8 @@
 //!   generic over `f32`/`f64`, and a cycle of varied [`TrackingSignals`] so that a benchmark
 //!   exercises both signs of the sliding surface (and both SMC model sets), not one branch;
 //! * [`Held`]: a plant with its input held over an interval (zero-order hold), as an
-//!   [`OdeSystem`] for `rk4_step` / `integrate_rk4`;
+//!   [`OdeSystem`] for `rk4_step` / `integrate_rk4`; [`HeldLanes`]: the same for the lanes of a
+//!   batch, as a [`LaneSystem`];
 //! * [`paper_model`], [`two_chamber_model`]: the models with the built-in scenarios' parameters;
 //! * [`reproduction_scenarios`], [`dynamic_vscpid`]: the scenarios that are timed;
 //! * [`divider`]: the divider's throughput, and the divisions and square roots per right-hand
@@ -41,17 +42,17 @@ pub mod divider;
 pub mod measure;
 pub mod plant_side;
 
-pub use plant_side::{paper_plant_of, two_chamber_plant_of, PlantSide};
+pub use plant_side::{paper_plant_of, two_chamber_plant_of, PlantSide, PlantSides};
 
 use vscpid_control::{
     AntiWindup, ControlLaw, ControlOutput, DerivativeMode, NominalModel, OutputLimits, Pid,
     PidConfig, PidGains, Real, Rho, Smc, SmcConfig, SmcGains, Switching, TrackingSignals, VsGains,
     Vscpid, VscpidConfig, Vspid, VspidConfig,
 };
-use vscpid_ode::OdeSystem;
+use vscpid_ode::{LaneSystem, OdeSystem};
 use vscpid_plant::{
-    PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput, TwoChamberModel, TwoChamberParams,
-    TwoChamberSpec,
+    PaperModel, PaperParams, PaperParamsSpec, Plant, PlantInput, PlantLanes, TwoChamberModel,
+    TwoChamberParams, TwoChamberSpec,
 };
 use vscpid_sim::scenario::PlantModelKind;
 use vscpid_sim::{builtin, PreparedScenario, Scenario, SimError};
@@ -66,6 +67,24 @@ pub struct Held<'a, P: ?Sized> {
     pub plant: &'a P,
     /// The held input.
     pub input: PlantInput,
+}
+
+/// `L` plants of a lockstep batch under their held spool commands (set with
+/// `PlantLanes::hold_spool`) and constant loads `load_n` (zero rate), as a [`LaneSystem`] for
+/// `rk4_step_lanes` / `integrate_rk4_lanes`.
+#[derive(Clone, Copy, Debug)]
+pub struct HeldLanes<'a, B, const L: usize> {
+    /// The lanes.
+    pub lanes: &'a B,
+    /// The load force of each lane (N).
+    pub load_n: [f64; L],
+}
+
+impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for HeldLanes<'_, B, L> {
+    #[inline]
+    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
+        self.lanes.derivatives(x, &self.load_n, None, dx);
+    }
 }
 
 impl<P: Plant<N> + ?Sized, const N: usize> OdeSystem<N> for Held<'_, P> {

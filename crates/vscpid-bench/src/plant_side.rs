@@ -17,22 +17,16 @@
 
 use std::hint::black_box;
 
-use vscpid_ode::{integrate_rk4_lanes, LaneSystem, OdeError};
-use vscpid_plant::{PaperModel, Plant, PlantLanes, PlantOutputs, TwoChamberModel};
+use vscpid_ode::{integrate_rk4_lanes, OdeError};
+use vscpid_plant::{
+    PaperLanes, PaperModel, Plant, PlantLanes, PlantOutputs, TwoChamberLanes, TwoChamberModel,
+};
+use vscpid_sim::batch::LANES;
 use vscpid_sim::scenario::ScenarioPlants;
 use vscpid_sim::{MetricNeeds, PreparedScenario, Recorder};
 
-/// The lanes of a batch under their held spool commands, without load.
-struct Unloaded<'a, B, const L: usize> {
-    lanes: &'a B,
-}
-
-impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for Unloaded<'_, B, L> {
-    #[inline]
-    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
-        self.lanes.derivatives(x, &[0.0; L], None, dx);
-    }
-}
+use crate::divider::DividerOps;
+use crate::HeldLanes;
 
 /// The recorded spool commands of `L` runs and their plants, ready to be replayed in lockstep
 /// (see the module docs).
@@ -153,7 +147,10 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
         let lanes = &mut self.lanes;
         for k in 1..self.commands.len() {
             lanes.hold_spool(&self.commands[k - 1]);
-            let sys = Unloaded { lanes: &*lanes };
+            let sys = HeldLanes {
+                lanes: &*lanes,
+                load_n: [0.0; L],
+            };
             let (t0, t1) = ((k - 1) as f64 * ts, k as f64 * ts);
             integrate_rk4_lanes(&sys, t0, t1, self.substeps, &mut x, &mut failed)?;
             lanes.outputs(&x, &[0.0; L], &mut out);
@@ -188,4 +185,77 @@ pub fn two_chamber_plant_of(p: &PreparedScenario) -> Option<TwoChamberModel> {
         ScenarioPlants::TwoChamber(phases) if phases.len() == 1 => Some(phases[0].plant),
         _ => None,
     }
+}
+
+/// The plant sides of every controller's batch of [`LANES`] scenarios of one model (the paper
+/// or the two-chamber model, as the scenarios say): what `vscpid bench` replays.
+pub enum PlantSides {
+    /// Paper-model batches.
+    Paper(Vec<PlantSide<PaperLanes<LANES>, 3, LANES>>),
+    /// Two-chamber batches.
+    TwoChamber(Vec<PlantSide<TwoChamberLanes<LANES>, 6, LANES>>),
+}
+
+impl PlantSides {
+    /// Records [`PlantSide`]s of controller `0..` of the [`LANES`] scenarios `lanes`, one per
+    /// controller, of the model of `lanes[0]`.
+    ///
+    /// # Errors
+    /// Not [`LANES`] scenarios, or as [`PlantSide::record`].
+    pub fn record(lanes: &[PreparedScenario]) -> Result<Self, String> {
+        let Some(first) = lanes.first() else {
+            return Err("no scenarios".into());
+        };
+        if lanes.len() != LANES {
+            return Err(format!("{} scenarios, not {LANES}", lanes.len()));
+        }
+        Ok(match first.plants() {
+            ScenarioPlants::Paper(_) => Self::Paper(record_each(lanes, paper_plant_of)?),
+            ScenarioPlants::TwoChamber(_) => {
+                Self::TwoChamber(record_each(lanes, two_chamber_plant_of)?)
+            }
+            _ => return Err("a plant model without lockstep lanes".into()),
+        })
+    }
+
+    /// The model's divisions and square roots per right-hand side.
+    pub fn divider_ops(&self) -> DividerOps {
+        match self {
+            Self::Paper(_) => DividerOps::PAPER,
+            Self::TwoChamber(_) => DividerOps::TWO_CHAMBER,
+        }
+    }
+
+    /// Replays every controller's batch once ([`PlantSide::replay_for_timing`]).
+    ///
+    /// # Errors
+    /// As [`PlantSide::replay`].
+    pub fn replay(&mut self) -> Result<(), OdeError> {
+        match self {
+            Self::Paper(sides) => replay_each(sides),
+            Self::TwoChamber(sides) => replay_each(sides),
+        }
+    }
+}
+
+fn record_each<B: PlantLanes<N, LANES>, const N: usize>(
+    lanes: &[PreparedScenario],
+    plant_of: impl Fn(&PreparedScenario) -> Option<B::Model> + Copy,
+) -> Result<Vec<PlantSide<B, N, LANES>>, String> {
+    (0..lanes[0].controller_count())
+        .map(|ci| {
+            let runs: [(&PreparedScenario, usize); LANES] =
+                core::array::from_fn(|i| (&lanes[i], ci));
+            PlantSide::record(&runs, plant_of)
+        })
+        .collect()
+}
+
+fn replay_each<B: PlantLanes<N, LANES>, const N: usize>(
+    sides: &mut [PlantSide<B, N, LANES>],
+) -> Result<(), OdeError> {
+    for side in sides {
+        black_box(side.replay_for_timing()?);
+    }
+    Ok(())
 }

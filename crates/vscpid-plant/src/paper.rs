@@ -418,12 +418,13 @@ impl Plant<3> for PaperModel {
     /// `x3' = (-(γ A² + K/M) x2 - (B/M) x3 - FL'/M + γ A Kq u) - γ F Kc`,
     ///
     /// with `Kq = cdw_root · √Δ`, `Kc = (½ Cd w |u| root / Δ) · √Δ` (as `1/√Δ = √Δ/Δ`) and
-    /// `pL = F · (1/A1)` or `F · (-1/A2)`. This is what is computed. The chain from the state to `x3'` is
-    /// `F → pL → Δ → √Δ → Kc → x3'`, with a multiplication in place of the division `F/A` and
-    /// the division by `Δ` beside the square root instead of after it: a single run is bound by
-    /// this chain's latency, a batch by its plant side, whose divider now does one division and one root
-    /// per call instead of two divisions and a root (`docs/performance-history.md`). The result differs
-    /// from eq. (3) written term by term (with [`PaperModel::coefficients`], kept for Theorem 1)
+    /// `pL = F · (1/A1)` or `F · (-1/A2)`. This is what is computed. The chain from the state
+    /// to `x3'` is `F → pL → Δ → √Δ → Kc → x3'`, with a multiplication in place of the division
+    /// `F/A` and the division by `Δ` beside the square root instead of after it: a single run is
+    /// bound by this chain's latency, a batch by its plant side, whose divider now does one
+    /// division and one root per call instead of two divisions and a root
+    /// (`docs/performance-history.md`). The result differs from eq. (3) written term by term
+    /// (with [`PaperModel::coefficients`], kept for Theorem 1)
     /// by rounding only. Both forms round `pL` once, and `Δ = ps − pL` magnifies that error by
     /// `|pL|/Δ` (up to about 100 at the 1 % floor), so the difference is tested against
     /// `ε · S · (16 + 4 |pL|/Δ)` with `S` the sum of the terms' magnitudes: a few units in the

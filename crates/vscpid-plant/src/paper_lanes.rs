@@ -82,11 +82,6 @@ impl<const L: usize> PaperLanes<L> {
         lanes
     }
 
-    /// The model of each lane.
-    pub fn models(&self) -> &[PaperModel; L] {
-        &self.models
-    }
-
     /// Holds spool command `spool_m[i]` (m) in lane `i` (zero-order hold over the next sample
     /// interval): selects each lane's direction branch and forms its interval constants.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {

@@ -18,15 +18,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use vscpid_bench::divider::{divisions, square_roots, DividerOps, DIVIDER_LANES};
-use vscpid_bench::{
-    dynamic_vscpid, paper_plant_of, signal_cycle, study_plants, two_chamber_plant_of, Held,
-    PlantSide,
-};
+use vscpid_bench::divider::{divisions, square_roots, DIVIDER_LANES};
+use vscpid_bench::{dynamic_vscpid, signal_cycle, study_plants, Held, PlantSides};
 use vscpid_ode::rk4_step;
 use vscpid_plant::{
-    PaperLanes, PaperModel, PaperParams, Plant, PlantInput, PlantLanes, TwoChamberLanes,
-    TwoChamberModel, TwoChamberParams, TwoChamberSpec,
+    PaperModel, PaperParams, Plant, PlantInput, TwoChamberModel, TwoChamberParams, TwoChamberSpec,
 };
 use vscpid_sim::batch::{lockstep_unsupported, run_classified_prepared, run_lockstep, LANES};
 use vscpid_sim::scenario::PlantModelKind;
@@ -282,7 +278,7 @@ fn time_scalar(lanes: &[PreparedScenario]) -> Result<()> {
 
 /// Scalar against lockstep-batched per-run times for both models: `paper-dynamic` (1 s, every
 /// controller) with `LANES` different plants ([`study_plants`]), as in a study; then the
-/// batch's plant side alone ([`PlantSide`]: the same states, replayed without sensing, law,
+/// batch's plant side alone ([`PlantSides`]: the same states, replayed without sensing, law,
 /// metrics), the rest (the per-sample part), and the divider's floor of the plant side
 /// ([`DividerOps`]).
 fn batched_table(repeats: usize) -> Result<String> {
@@ -324,16 +320,7 @@ fn batched_table(repeats: usize) -> Result<String> {
             ));
             continue;
         }
-        let (mut sides, ops) = match model {
-            PlantModelKind::Twochamber => (
-                PlantSides::TwoChamber(record_sides(&lanes, two_chamber_plant_of)?),
-                DividerOps::TWO_CHAMBER,
-            ),
-            _ => (
-                PlantSides::Paper(record_sides(&lanes, paper_plant_of)?),
-                DividerOps::PAPER,
-            ),
-        };
+        let mut sides = PlantSides::record(&lanes).map_err(anyhow::Error::msg)?;
         // Interleaved, the least of each over `repeats` rounds: the three figures are taken in
         // the same minutes, and the difference of two is not one slow moment of the machine.
         let (mut scalar, mut batched, mut plant_side) =
@@ -341,11 +328,11 @@ fn batched_table(repeats: usize) -> Result<String> {
         for _ in 0..repeats {
             scalar = scalar.min(best_of(1, || time_scalar(&lanes))?.0);
             batched = batched.min(best_of(1, || time_batched(&lanes))?.0);
-            plant_side = plant_side.min(best_of(1, || sides.replay())?.0);
+            plant_side = plant_side.min(best_of(1, || Ok(sides.replay()?))?.0);
         }
         let config = lanes[0].run_config();
         let rhs = (config.last_sample() as usize * config.substeps * 4) as f64;
-        let floor = ops.floor_s(rhs, division_s, root_s);
+        let floor = sides.divider_ops().floor_s(rhs, division_s, root_s);
         let ms = |t: f64| t / runs * 1e3;
         out.push_str(&format!(
             "| {name} | {:.3} | {:.3} | {:.2}× | {:.3} | {:.3} | {:.3} |\n",
@@ -358,45 +345,6 @@ fn batched_table(repeats: usize) -> Result<String> {
         ));
     }
     Ok(out)
-}
-
-/// The recorded plant sides of every controller's batch of a model ([`PlantSide`]).
-enum PlantSides {
-    Paper(Vec<PlantSide<PaperLanes<LANES>, 3, LANES>>),
-    TwoChamber(Vec<PlantSide<TwoChamberLanes<LANES>, 6, LANES>>),
-}
-
-impl PlantSides {
-    /// Replays every controller's batch once.
-    fn replay(&mut self) -> Result<()> {
-        match self {
-            Self::Paper(sides) => replay_sides(sides),
-            Self::TwoChamber(sides) => replay_sides(sides),
-        }
-    }
-}
-
-/// The plant side of every controller's batch of `lanes`, recorded from the runs one at a time.
-fn record_sides<B: PlantLanes<N, LANES>, const N: usize>(
-    lanes: &[PreparedScenario],
-    model: impl Fn(&PreparedScenario) -> Option<B::Model> + Copy,
-) -> Result<Vec<PlantSide<B, N, LANES>>> {
-    (0..lanes[0].controller_count())
-        .map(|ci| {
-            let runs: [(&PreparedScenario, usize); LANES] =
-                core::array::from_fn(|i| (&lanes[i], ci));
-            PlantSide::record(&runs, model).map_err(anyhow::Error::msg)
-        })
-        .collect()
-}
-
-fn replay_sides<B: PlantLanes<N, LANES>, const N: usize>(
-    sides: &mut [PlantSide<B, N, LANES>],
-) -> Result<()> {
-    for side in sides {
-        black_box(side.replay_for_timing()?);
-    }
-    Ok(())
 }
 
 /// Nanoseconds per update of controller `index` of `s`, as the runner calls it (boxed, `dyn`).
