@@ -102,3 +102,73 @@ impl<T: Real> ControlOutput<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn signals<T: Real>(v: [T; 7]) -> TrackingSignals<T> {
+        TrackingSignals {
+            reference_position: v[0],
+            reference_velocity: v[1],
+            reference_acceleration: v[2],
+            reference_jerk: v[3],
+            position: v[4],
+            velocity: v[5],
+            acceleration: v[6],
+        }
+    }
+
+    /// Every field finite, field by field.
+    fn each_finite<T: Real>(v: &[T; 7]) -> bool {
+        v.iter().all(|x| x.is_finite())
+    }
+
+    fn check<T: Real + core::fmt::Debug>(finite: &[T], bad: &[T]) {
+        // All-finite combinations, extremes included (`MAX − MAX` is `+0`).
+        for (k, &a) in finite.iter().enumerate() {
+            let v: [T; 7] = core::array::from_fn(|i| finite[(k + i) % finite.len()]);
+            assert!(signals(v).is_finite(), "{v:?}");
+            assert!(signals([a; 7]).is_finite(), "{a:?}");
+        }
+        // One non-finite field in each position, and two of opposite sign.
+        for &b in bad {
+            for i in 0..7 {
+                let mut v: [T; 7] = core::array::from_fn(|j| finite[j % finite.len()]);
+                v[i] = b;
+                assert_eq!(signals(v).is_finite(), each_finite(&v), "{v:?}");
+                assert!(!signals(v).is_finite(), "{v:?}");
+                v[(i + 3) % 7] = -b;
+                assert!(!signals(v).is_finite(), "{v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn is_finite_is_every_field_finite() {
+        check::<f64>(
+            &[
+                0.0,
+                -0.0,
+                1.0,
+                -3.5e7,
+                f64::MAX,
+                f64::MIN,
+                f64::MIN_POSITIVE / 8.0,
+            ],
+            &[f64::INFINITY, f64::NEG_INFINITY, f64::NAN],
+        );
+        check::<f32>(
+            &[
+                0.0,
+                -0.0,
+                1.0,
+                -3.5e7,
+                f32::MAX,
+                f32::MIN,
+                f32::MIN_POSITIVE / 8.0,
+            ],
+            &[f32::INFINITY, f32::NEG_INFINITY, f32::NAN],
+        );
+    }
+}
