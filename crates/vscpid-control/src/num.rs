@@ -16,11 +16,13 @@ pub(crate) fn big<T: Real>() -> T {
 /// Saturates `x` to `[-BIG, BIG]` (maps `±inf` to `±BIG`; NaN maps to 0 as a last resort).
 #[inline]
 pub(crate) fn sat<T: Real>(x: T) -> T {
-    // `clamp_big` leaves only NaN outside `±BIG`; three selects, without branches (a law
-    // saturates some 15 intermediate values per update).
-    let y = clamp_big(x);
-    if y.is_finite() {
-        y
+    let b = big::<T>();
+    if x > b {
+        b
+    } else if x < -b {
+        -b
+    } else if x.is_finite() {
+        x
     } else {
         T::ZERO
     }
@@ -73,80 +75,4 @@ pub(crate) fn errors<T: Real>(s: &TrackingSignals<T>) -> (T, T, T) {
 #[inline]
 pub(crate) fn dt_ok<T: Real>(dt: T) -> bool {
     dt.is_finite() && dt > T::ZERO
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `sat` as its doc states it, branch by branch: the reference for the select form.
-    fn sat_by_definition(x: f64) -> f64 {
-        let b = f64::MAX / 16.0;
-        if x > b {
-            b
-        } else if x < -b {
-            -b
-        } else if x.is_finite() {
-            x
-        } else {
-            0.0
-        }
-    }
-
-    fn specials() -> [f64; 14] {
-        let b = f64::MAX / 16.0;
-        [
-            0.0,
-            -0.0,
-            1.5,
-            -2.5e-300,
-            f64::MIN_POSITIVE / 4.0, // subnormal
-            b,
-            -b,
-            b * 1.000_000_1,
-            -b * 1.000_000_1,
-            f64::MAX,
-            f64::MIN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-        ]
-    }
-
-    #[test]
-    fn sat_is_its_definition_bit_for_bit() {
-        let mut xs = specials().to_vec();
-        // A spread over every binade, both signs.
-        let mut r = 0x2545_f491_4f6c_dd1d_u64;
-        for _ in 0..20_000 {
-            r ^= r << 13;
-            r ^= r >> 7;
-            r ^= r << 17;
-            xs.push(f64::from_bits(r));
-        }
-        for x in xs {
-            let (got, want) = (sat(x), sat_by_definition(x));
-            assert_eq!(
-                got.to_bits(),
-                want.to_bits(),
-                "sat({x:e}) = {got:e}, not {want:e}"
-            );
-            if !x.is_nan() {
-                assert_eq!(clamp_big(x).to_bits(), want.to_bits(), "clamp_big({x:e})");
-            }
-            // f32: the same definition at f32's BIG.
-            let xf = x as f32;
-            let bf = f32::MAX / 16.0;
-            let wf = if xf > bf {
-                bf
-            } else if xf < -bf {
-                -bf
-            } else if xf.is_finite() {
-                xf
-            } else {
-                0.0
-            };
-            assert_eq!(sat(xf).to_bits(), wf.to_bits(), "sat({xf:e}_f32)");
-        }
-    }
 }

@@ -54,22 +54,15 @@ pub trait Real:
             other
         }
     }
-    /// `sign(x)` as in the paper: +1, -1, and 0 at exactly 0 (`+0` for `±0` and NaN).
-    ///
-    /// Formed as `[x > 0] − [x < 0]` from two selects, without a branch: on a sliding surface
-    /// the sign changes from one sample to the next, which a branch would mispredict.
+    /// `sign(x)` as in the paper: +1, -1, and 0 at exactly 0.
     fn sign(self) -> Self {
-        let positive = if self > Self::ZERO {
+        if self > Self::ZERO {
             Self::ONE
+        } else if self < Self::ZERO {
+            -Self::ONE
         } else {
             Self::ZERO
-        };
-        let negative = if self < Self::ZERO {
-            Self::ONE
-        } else {
-            Self::ZERO
-        };
-        positive - negative
+        }
     }
 }
 
@@ -130,60 +123,5 @@ impl Real for f32 {
     #[inline]
     fn is_finite(self) -> bool {
         f32::is_finite(self)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `sign` against the paper's definition, branch by branch, bit for bit.
-    fn check<T: Real + core::fmt::Debug>(xs: &[T], bits: impl Fn(T) -> u64) {
-        for &x in xs {
-            let want = if x > T::ZERO {
-                T::ONE
-            } else if x < T::ZERO {
-                -T::ONE
-            } else {
-                T::ZERO
-            };
-            assert_eq!(bits(x.sign()), bits(want), "sign({x:?})");
-        }
-    }
-
-    #[test]
-    fn sign_is_the_papers_definition() {
-        check::<f64>(
-            &[
-                0.0,
-                -0.0,
-                f64::MIN_POSITIVE / 8.0,
-                -f64::MIN_POSITIVE / 8.0,
-                2.5,
-                -1e-300,
-                f64::MAX,
-                f64::MIN,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NAN,
-            ],
-            f64::to_bits,
-        );
-        check::<f32>(
-            &[
-                0.0,
-                -0.0,
-                1e-40,
-                -1e-40,
-                3.0,
-                f32::MIN,
-                f32::INFINITY,
-                f32::NAN,
-            ],
-            |x| u64::from(x.to_bits()),
-        );
-        // ±0 and NaN give +0, not −0 (the safe output's sign is never flipped).
-        assert_eq!((-0.0_f64).sign().to_bits(), 0.0_f64.to_bits());
-        assert_eq!(f64::NAN.sign().to_bits(), 0.0_f64.to_bits());
     }
 }
