@@ -297,12 +297,12 @@ impl<T: Real> ControlLaw<T> for Pid<T> {
         if !dt_ok(dt) {
             return ControlOutput::safe(Fault::InvalidDt);
         }
-        let cfg = self.config;
-        let g = cfg.gains;
+        let cfg = &self.config;
+        let g = &cfg.gains;
         let (e1, e2, _) = errors(signals);
         let st = self.state;
         if self.factors.dt != dt {
-            self.factors = DtFactors::compute(&cfg, dt);
+            self.factors = DtFactors::compute(cfg, dt);
         }
         let factors = self.factors;
 
@@ -330,7 +330,7 @@ impl<T: Real> ControlLaw<T> for Pid<T> {
             }
         };
 
-        let pd_term = pd(&g, e1, derivative);
+        let pd_term = pd(g, e1, derivative);
         // Backward-Euler integration step (paper sign): ΔI = -Ki*e1*dt.
         let step = -mul(mul(g.ki, e1), dt);
         let candidate = add(st.integral, step);

@@ -334,7 +334,7 @@ impl MetricsAccumulator {
 
     /// Adds one sample (no allocation).
     pub fn push(&mut self, s: &MetricsSample) {
-        let cfg = self.cfg;
+        let cfg = &self.cfg;
         let needs = cfg.needs;
         let e = s.position_m - s.reference_m;
         let ae = e.abs();
