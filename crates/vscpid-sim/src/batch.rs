@@ -179,6 +179,31 @@ impl<const L: usize> LaneLoad<L> {
     }
 }
 
+impl<const L: usize> LaneLoad<L> {
+    /// `FL` of every lane over the sample interval `[t0, t1]` when the load is constant there in
+    /// every lane, or `None`. Constant means a lane's interval lies wholly before its step or
+    /// wholly after its ramp's end (by a margin far above `At`'s tolerance at a segment's end), so
+    /// [`Self::eval`] gives the same `FL` at every RK4 stage and `FL' = +0`: the interval can be
+    /// integrated with it held ([`HeldLoad`]), with the rate-free right-hand side (the same
+    /// bits, see `PlantLanes::derivatives`).
+    fn constant_over(&self, t0: f64, t1: f64) -> Option<[f64; L]> {
+        let margin = 1e-9 * t1.abs().max(1.0);
+        let constant =
+            |time_s: f64, ramp_s: f64| t1 + margin < time_s || time_s + ramp_s < t0 - margin;
+        let every_lane = match self.uniform {
+            Some((time_s, ramp_s)) => constant(time_s, ramp_s),
+            None => (0..L).all(|i| constant(self.time_s[i], self.ramp_s[i])),
+        };
+        if !every_lane {
+            return None;
+        }
+        let mut f = [0.0; L];
+        let mut df = [0.0; L];
+        self.eval(At::new(t0, t1), &mut f, &mut df);
+        Some(f)
+    }
+}
+
 /// The plants of a batch under their held spool commands and loads: the ODE the lanes see.
 struct LaneLoop<B, const L: usize> {
     plants: B,
@@ -199,6 +224,23 @@ where
             .load
             .eval(At::new(t, self.segment_end_s), &mut f, &mut df);
         self.plants.derivatives(x, &f, rate.then_some(&df), dx);
+    }
+}
+
+/// The plants of a batch under their held spool commands and a load that is constant over the
+/// sample interval ([`LaneLoad::constant_over`]): `FL' = 0`, the rate-free right-hand side.
+struct HeldLoad<'a, B, const L: usize> {
+    plants: &'a B,
+    load_n: [f64; L],
+}
+
+impl<B, const N: usize, const L: usize> LaneSystem<N, L> for HeldLoad<'_, B, L>
+where
+    B: PlantLanes<N, L>,
+{
+    #[inline]
+    fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
+        self.plants.derivatives(x, &self.load_n, None, dx);
     }
 }
 
@@ -332,7 +374,19 @@ where
             sys.plants.hold_spool(&spool);
             let t_prev = (k - 1) as f64 * ts;
             sys.segment_end_s = t;
-            if let Err(e) = integrate_rk4_lanes(&sys, t_prev, t, substeps, &mut x, &mut marks) {
+            // A load constant over the interval is taken once, not at every right-hand side
+            // (a system of its own, so that neither integration carries a branch on it).
+            let stepped = match sys.load.constant_over(t_prev, t) {
+                Some(load_n) => {
+                    let held = HeldLoad {
+                        plants: &sys.plants,
+                        load_n,
+                    };
+                    integrate_rk4_lanes(&held, t_prev, t, substeps, &mut x, &mut marks)
+                }
+                None => integrate_rk4_lanes(&sys, t_prev, t, substeps, &mut x, &mut marks),
+            };
+            if let Err(e) = stepped {
                 for slot in errors.iter_mut().filter(|e| e.is_none()) {
                     *slot = Some(SimError::Ode(e));
                 }

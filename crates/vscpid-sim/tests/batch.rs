@@ -87,6 +87,16 @@ fn batched_runs_equal_single_runs_bit_for_bit() {
     check_batches(variant, 0.2, (0.1, 0.02));
 }
 
+/// The same with every step and ramp end strictly inside a sample interval (the batch takes a
+/// load that is constant over an interval once per interval, and evaluates it at every
+/// right-hand side in the intervals that hold a kink), and a ramp end one tolerance away from a
+/// sample instant.
+#[test]
+fn batched_runs_equal_single_runs_with_kinks_inside_intervals() {
+    check_batches(variant, 0.200_03, (0.100_07, 0.020_011));
+    check_batches(variant, 0.2 - 1e-3 + 1e-13, (0.1 - 1e-3 - 1e-13, 0.02));
+}
+
 /// The two-chamber model in lockstep: every lane equals its scalar run bit for bit (drawn
 /// parameters, load instants, realistic sensing, a diverging lane).
 #[test]
