@@ -2,7 +2,7 @@
 //!
 //! `print!` panics when stdout fails (a closed pipe: `vscpid scenario x | head -1`; a full
 //! device: `> /dev/full`), and Rust ignores errors of the final flush at exit. The commands
-//! write through [`write`] instead, which flushes and returns the error: a closed pipe is
+//! write through [`write`](fn@write) instead, which flushes and returns the error: a closed pipe is
 //! [`StdoutClosed`], which `main` turns into a quiet successful exit (the reader chose to stop
 //! reading); any other failure is an error naming standard output (non-zero exit). For
 //! `print!`s that remain, [`install_panic_hook`] maps the standard library's "failed printing

@@ -8,7 +8,8 @@
 //! ([`vscpid_plant::PaperLanes`], [`vscpid_plant::TwoChamberLanes`]), branch-free `[f64; L]`
 //! loops that the compiler vectorises and whose independent lanes overlap in the out-of-order
 //! core. Per lane, with selects: the direction branch (chosen per sample interval), the pressure
-//! floor, the load ramp; per-lane divergence marks a lane failed while the others go on. The
+//! floor, the load ramp (a load constant over a sample interval in every lane is evaluated once
+//! for it); per-lane divergence marks a lane failed while the others go on. The
 //! per-sample part (reference, sensing, controller, counters, metrics, outcome) is the scalar
 //! loop's own code ([`crate::Simulation`]'s), lane by lane; the reference is evaluated once per
 //! instant for the whole batch.
@@ -177,9 +178,7 @@ impl<const L: usize> LaneLoad<L> {
             }
         }
     }
-}
 
-impl<const L: usize> LaneLoad<L> {
     /// `FL` of every lane over the sample interval `[t0, t1]` when the load is constant there in
     /// every lane, or `None`. Constant means a lane's interval lies wholly before its step or
     /// wholly after its ramp's end (by a margin far above `At`'s tolerance at a segment's end), so

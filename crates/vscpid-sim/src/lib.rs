@@ -10,7 +10,7 @@
 //!   a loop over it;
 //! * [`scenario`]: [`Scenario`], [`builtin`], [`PreparedScenario`] (validated and built once,
 //!   run many times), [`ScenarioSimulation`], [`run_scenario`], [`convergence_study`];
-//! * [`reference`], [`disturbance`], [`sensing`]: the signals;
+//! * [`reference`](mod@reference), [`disturbance`], [`sensing`]: the signals;
 //! * [`observer`], [`metrics`]: recording and evaluation, outside the numerics;
 //! * [`outcome`]: the one classification of a run ([`RunOutcome`]) every front end uses;
 //! * [`batch`]: many runs of one model in lockstep (structure of arrays) for studies, bit-equal

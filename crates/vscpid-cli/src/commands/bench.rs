@@ -280,7 +280,7 @@ fn time_scalar(lanes: &[PreparedScenario]) -> Result<()> {
 /// controller) with `LANES` different plants ([`study_plants`]), as in a study; then the
 /// batch's plant side alone ([`PlantSides`]: the same states, replayed without sensing, law,
 /// metrics), the rest (the per-sample part), and the divider's floor of the plant side
-/// ([`DividerOps`]).
+/// ([`DividerOps`](vscpid_bench::divider::DividerOps)).
 fn batched_table(repeats: usize) -> Result<String> {
     let rounds = 20_000;
     let per_op = |t: f64| t / (rounds * DIVIDER_LANES) as f64;
