@@ -161,8 +161,8 @@ def main() -> int:
         extra = [n for n in sorted(second, key=lambda n: -second[n][0])
                  if n not in first and second[n][0] >= floor]
         names += extra[: max(0, args.top // 3)]
-    print("| function (self) | " + " | ".join(f"instructions ({i + 1})" for i in range(len(results)))
-          + (" | ratio |" if len(results) == 2 else " |"))
+    columns = " | ".join(f"instructions ({i + 1})" for i in range(len(results)))
+    print(f"| function (self) | {columns}" + (" | ratio |" if len(results) == 2 else " |"))
     print("|---|" + "---:|" * (len(results) + (1 if len(results) == 2 else 0)))
     for n in names:
         vals = [r[1].get(n, (0, 0, 0))[0] / study_runs for r in results]

@@ -119,11 +119,6 @@ mod tests {
         }
     }
 
-    /// Every field finite, field by field.
-    fn each_finite<T: Real>(v: &[T; 7]) -> bool {
-        v.iter().all(|x| x.is_finite())
-    }
-
     fn check<T: Real + core::fmt::Debug>(finite: &[T], bad: &[T]) {
         // All-finite combinations, extremes included (`MAX − MAX` is `+0`).
         for (k, &a) in finite.iter().enumerate() {
@@ -136,7 +131,6 @@ mod tests {
             for i in 0..7 {
                 let mut v: [T; 7] = core::array::from_fn(|j| finite[j % finite.len()]);
                 v[i] = b;
-                assert_eq!(signals(v).is_finite(), each_finite(&v), "{v:?}");
                 assert!(!signals(v).is_finite(), "{v:?}");
                 v[(i + 3) % 7] = -b;
                 assert!(!signals(v).is_finite(), "{v:?}");

@@ -4,9 +4,10 @@
 //! structure compensation PID control (VSCPID) for trajectory tracking of asymmetrical hydraulic
 //! cylinder systems" as a library, which the `vscpid` CLI, the Python package and the FMUs drive.
 //!
-//! * [`reproduce`](mod@reproduce): the two experiments × two plant models × three laws, run, classified
-//!   (`vscpid_sim::outcome`) and judged ([`reproduce::reproduce`], [`reproduce::reproduce_with`]);
-//! * [`theorem1`](mod@theorem1): a scenario's VSCPID gains → Theorem 1's inputs (eq. (9)–(10)) and report;
+//! * [`reproduce`](mod@reproduce): the two experiments × two plant models × three laws, run,
+//!   classified (`vscpid_sim::outcome`) and judged ([`reproduce::reproduce`], [`reproduce::reproduce_with`]);
+//! * [`theorem1`](mod@theorem1): a scenario's VSCPID gains → Theorem 1's inputs (eq. (9)–(10))
+//!   and report;
 //! * [`claims`]: the six claims, each with its printed rule, giving a [`verdict::Verdict`] and
 //!   the comparisons that decided it;
 //! * [`verdict`]: the types the claims compare and return;
