@@ -12,10 +12,11 @@
 //! Proptest draws new cases on every run (no persisted failures); the file runs in about 1 s
 //! on a warm build (192 + 12 cases).
 
+mod common;
+
 use std::fs;
-use std::io::Read;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
@@ -177,39 +178,13 @@ proptest! {
     }
 }
 
-/// Runs the binary with a time bound; asserts no panic.
+/// Runs the binary with a time bound (stdout discarded); asserts no panic
+/// ([`common::bounded`]).
 fn run_bounded(args: &[&str], secs: u64) -> (Option<i32>, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vscpid"))
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = child.stderr.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut s = String::new();
-        let _ = err.read_to_string(&mut s);
-        s
-    });
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > Duration::from_secs(secs) {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("vscpid {args:?} did not finish within {secs} s");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let stderr = reader.join().unwrap();
-    assert!(
-        !stderr.contains("panicked") && status.code() != Some(101),
-        "vscpid {args:?} panicked: {stderr}"
-    );
-    (status.code(), stderr)
+    let mut cmd = common::vscpid_cmd(args);
+    cmd.stdout(Stdio::null());
+    let out = common::bounded(cmd, secs, false);
+    (out.code, out.stderr)
 }
 
 /// Every name under `dir` (recursively, relative, `/`-separated), the manifest excepted.

@@ -1,6 +1,6 @@
-//! Helpers shared by the hostile-input tests (`hostile_files.rs`, `hostile_inputs.rs`): a
-//! bounded run of the built binary that fails on a panic or a hang, error and temporary-file
-//! assertions, and the scenario files the tests start from.
+//! Helpers shared by the CLI tests that drive the built binary (`hostile_files.rs`,
+//! `hostile_inputs.rs`, `corpus.rs`): a bounded run that fails on a panic or a hang, error and
+//! temporary-file assertions, and the scenario files the tests start from.
 // Each test crate uses a subset of these helpers.
 #![allow(dead_code)]
 
