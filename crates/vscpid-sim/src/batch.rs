@@ -39,8 +39,49 @@ use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
 use crate::simulation::LoopCore;
 
-/// Runs per lockstep batch.
-pub const LANES: usize = 8;
+/// Runs per lockstep batch: 16 in a build with AVX2 (`RUSTFLAGS="-C target-cpu=x86-64-v3"` or
+/// `native` on a CPU that has it: four `f64` per vector), 8 otherwise (the portable x86-64
+/// build's SSE2 and aarch64's NEON: two per vector). Measured in `docs/performance.md` ("A build
+/// for this CPU"): with AVX2, 16 lanes beat 8; in the portable build they do not. The results do
+/// not depend on it (every lane gives the bits of its run alone).
+pub const LANES: usize = if cfg!(target_feature = "avx2") { 16 } else { 8 };
+
+/// The vector instructions this build's lanes were compiled for (with [`LANES`], what a
+/// benchmark table must say: a build with AVX2 runs a batch faster, with the same bits).
+pub fn vector_isa() -> &'static str {
+    if cfg!(target_feature = "avx512f") {
+        "AVX-512"
+    } else if cfg!(target_feature = "avx2") {
+        "AVX2"
+    } else if cfg!(target_arch = "x86_64") {
+        "SSE2 (portable x86-64)"
+    } else {
+        "portable"
+    }
+}
+
+/// `true` when this build lacks AVX2 but the CPU it runs on has every feature of `x86-64-v3`:
+/// a build with `RUSTFLAGS="-C target-cpu=x86-64-v3"` would run studies faster here, with the
+/// same results (`docs/performance.md`, "A build for this CPU").
+pub fn faster_build_available() -> bool {
+    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
+    {
+        use std::arch::is_x86_feature_detected as has;
+        has!("avx")
+            && has!("avx2")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("f16c")
+            && has!("fma")
+            && has!("lzcnt")
+            && has!("movbe")
+            && has!("xsave")
+    }
+    #[cfg(not(all(target_arch = "x86_64", not(target_feature = "avx2"))))]
+    {
+        false
+    }
+}
 
 /// Why the runs of `prepared` cannot be batched, or `None` when they can.
 pub fn lockstep_unsupported(prepared: &PreparedScenario) -> Option<&'static str> {

@@ -42,8 +42,8 @@ them), averaged over at least 0.25 s per figure; else, or with --wall, the best 
 --repeats runs.\n\n\
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\n\
-A second table gives the per-run time of study runs (8 plants × the controllers), one by one and \
-in lockstep batches of 8, the batches' plant side alone (replayed from the recorded runs) and the \
+A second table gives the per-run time of study runs (one plant per lane × the controllers), one \
+by one and in lockstep batches (8 lanes, 16 in a build with AVX2), the batches' plant side alone (replayed from the recorded runs) and the \
 divider's floor of that plant side, each the least of --repeats interleaved rounds.\n\n\
 --scenario FILE times every controller of a scenario file instead, alone and batched (--json \
 for one JSON line)."
@@ -119,11 +119,18 @@ fn machine_info() -> String {
     } else {
         "release"
     };
+    let hint = if vscpid_sim::batch::faster_build_available() {
+        " (this CPU has AVX2: a build with RUSTFLAGS=\"-C target-cpu=x86-64-v3\" runs batches \
+         faster, with the same results; docs/performance.md, \"A build for this CPU\")"
+    } else {
+        ""
+    };
     format!(
         "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}, load average {load}; \
-         {rustc} (PATH); vscpid {} {profile} build; clock: {}",
+         {rustc} (PATH); vscpid {} {profile} build, lanes {} × {LANES}{hint}; clock: {}",
         std::env::consts::OS,
         env!("CARGO_PKG_VERSION"),
+        vscpid_sim::batch::vector_isa(),
         CLOCK.with(|c| c.get()).name(),
     )
 }
