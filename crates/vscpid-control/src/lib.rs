@@ -37,6 +37,7 @@ mod direction;
 mod error;
 mod estimator;
 mod gains;
+pub mod lanes;
 mod limits;
 mod num;
 mod pid;
@@ -65,8 +66,8 @@ pub use surface::sliding_surface;
 pub use switching::Switching;
 pub use unit::OutputUnit;
 pub use vs_config::VsConfig;
-pub use vscpid::{Vscpid, VscpidConfig};
-pub use vspid::{Vspid, VspidConfig};
+pub use vscpid::{Vscpid, VscpidConfig, VscpidLanes};
+pub use vspid::{Vspid, VspidConfig, VspidLanes};
 
 /// A control law: one update per controller sample.
 ///

@@ -1,6 +1,7 @@
 //! The configuration shared by the variable-structure laws VSPID (eq. (26)) and VSCPID (eq. (8)).
 
 use crate::error::ConfigError;
+use crate::lanes::{self, LimitLanes, SignalLanes, SwitchingLanes};
 use crate::{OutputLimits, Real, Switching, VsGains};
 
 /// A validated, immutable configuration of a variable-structure law: the VS gains of eq. (5),
@@ -44,5 +45,62 @@ impl<T: Real> VsConfig<T> {
     /// The output limits.
     pub fn limits(&self) -> OutputLimits<T> {
         self.limits
+    }
+}
+
+/// The configurations of `L` VSPID or VSCPID laws as arrays ([`crate::VscpidLanes`],
+/// [`crate::VspidLanes`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct VsLanes<T, const L: usize> {
+    pub(crate) kp: [T; L],
+    pub(crate) kd: [T; L],
+    pub(crate) lambda1: [T; L],
+    pub(crate) lambda2: [T; L],
+    pub(crate) h: [T; L],
+    pub(crate) switching: SwitchingLanes<T, L>,
+    pub(crate) limits: LimitLanes<T, L>,
+}
+
+impl<T: Real, const L: usize> VsLanes<T, L> {
+    /// `None` when the switching functions are not all of one kind.
+    pub(crate) fn of(c: [VsConfig<T>; L]) -> Option<Self> {
+        Some(Self {
+            kp: core::array::from_fn(|i| c[i].gains.kp),
+            kd: core::array::from_fn(|i| c[i].gains.kd),
+            lambda1: core::array::from_fn(|i| c[i].gains.lambda1),
+            lambda2: core::array::from_fn(|i| c[i].gains.lambda2),
+            h: core::array::from_fn(|i| c[i].gains.h),
+            switching: SwitchingLanes::of(core::array::from_fn(|i| c[i].switching))?,
+            limits: LimitLanes {
+                min: core::array::from_fn(|i| c[i].limits.min()),
+                max: core::array::from_fn(|i| c[i].limits.max()),
+            },
+        })
+    }
+
+    /// The saturated errors of eq. (4) (`crate::num::errors`) of every lane.
+    #[inline]
+    pub(crate) fn errors(&self, s: &SignalLanes<T, L>) -> ([T; L], [T; L], [T; L]) {
+        (
+            lanes::map2(&s.position, &s.reference_position, |a, b| lanes::sat(a - b)),
+            lanes::map2(&s.velocity, &s.reference_velocity, |a, b| lanes::sat(a - b)),
+            lanes::map2(&s.acceleration, &s.reference_acceleration, |a, b| {
+                lanes::sat(a - b)
+            }),
+        )
+    }
+
+    /// The sliding surface of eq. (5) ([`crate::sliding_surface`]) of every lane.
+    #[inline]
+    pub(crate) fn surface(&self, e1: &[T; L], e2: &[T; L], e3: &[T; L]) -> [T; L] {
+        core::array::from_fn(|i| {
+            lanes::add(
+                lanes::add(
+                    lanes::mul(self.lambda1[i], e1[i]),
+                    lanes::mul(self.lambda2[i], e2[i]),
+                ),
+                lanes::sat(e3[i]),
+            )
+        })
     }
 }

@@ -11,8 +11,10 @@
 //! Output breakdown: `pd_term = -(Kp*e1 + Kd*e2)`, `switching_term = -h*switch(s)`, `s`.
 //! The law is static (no state): [`Vscpid::set_config`] simply swaps the gains.
 
+use crate::lanes::{self, faults, map2, OutputLanes, SignalLanes};
 use crate::num::{add, dt_ok, errors, mul};
 use crate::surface::sliding_surface;
+use crate::vs_config::VsLanes;
 use crate::{ControlLaw, ControlOutput, Fault, Real, TrackingSignals, VsConfig};
 
 /// The configuration of a VSCPID law (the same type as VSPID's, [`VsConfig`]).
@@ -87,6 +89,47 @@ impl<T: Real> ControlLaw<T> for Vscpid<T> {
     }
 
     fn reset(&mut self) {}
+}
+
+/// `L` VSCPID laws at once ([`crate::lanes`]): lane `i` gives the bits of
+/// [`Vscpid::update`] of law `i`, with the switching as selects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VscpidLanes<T, const L: usize> {
+    lanes: VsLanes<T, L>,
+}
+
+impl<T: Real, const L: usize> VscpidLanes<T, L> {
+    /// The lanes of `laws`, or `None` when their switching functions are not all of one kind.
+    pub fn of(laws: &[Vscpid<T>; L]) -> Option<Self> {
+        VsLanes::of(core::array::from_fn(|i| *laws[i].config())).map(|lanes| Self { lanes })
+    }
+
+    /// Eq. (8) in every lane: [`Vscpid::update`] lane by lane.
+    pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
+        let g = &self.lanes;
+        let fault = faults(signals, dt);
+        let (e1, e2, e3) = g.errors(signals);
+        let s = g.surface(&e1, &e2, &e3);
+        let pd_term: [T; L] = core::array::from_fn(|i| {
+            -lanes::add(lanes::mul(g.kp[i], e1[i]), lanes::mul(g.kd[i], e2[i]))
+        });
+        let sw = g.switching.eval(&s);
+        let switching_term: [T; L] = core::array::from_fn(|i| -lanes::mul(g.h[i], sw[i]));
+        let v = map2(&pd_term, &switching_term, lanes::add);
+        let (u, saturated) = g.limits.clamp(&v);
+        let mut out = OutputLanes {
+            u,
+            pd_term,
+            integral_term: [T::ZERO; L],
+            switching_term,
+            equivalent_term: [T::ZERO; L],
+            s,
+            saturated,
+            fault,
+        };
+        out.apply_faults();
+        out
+    }
 }
 
 #[cfg(test)]

@@ -5,8 +5,10 @@
 //! `switch = sign` in the paper, `e1' = e2`. The whole law is variable-structure, so the output
 //! breakdown puts it in `switching_term` (`pd_term = 0`); `s` is reported. The law is static.
 
+use crate::lanes::{self, faults, OutputLanes, SignalLanes};
 use crate::num::{add, dt_ok, errors, mul};
 use crate::surface::sliding_surface;
+use crate::vs_config::VsLanes;
 use crate::{ControlLaw, ControlOutput, Fault, Real, TrackingSignals, VsConfig};
 
 /// The configuration of a VSPID law (the same type as VSCPID's, [`VsConfig`]).
@@ -81,6 +83,52 @@ impl<T: Real> ControlLaw<T> for Vspid<T> {
     }
 
     fn reset(&mut self) {}
+}
+
+/// `L` VSPID laws at once ([`crate::lanes`]): lane `i` gives the bits of
+/// [`Vspid::update`] of law `i`, with the switching as selects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VspidLanes<T, const L: usize> {
+    lanes: VsLanes<T, L>,
+}
+
+impl<T: Real, const L: usize> VspidLanes<T, L> {
+    /// The lanes of `laws`, or `None` when their switching functions are not all of one kind.
+    pub fn of(laws: &[Vspid<T>; L]) -> Option<Self> {
+        VsLanes::of(core::array::from_fn(|i| *laws[i].config())).map(|lanes| Self { lanes })
+    }
+
+    /// Eq. (26) in every lane: [`Vspid::update`] lane by lane.
+    pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
+        let g = &self.lanes;
+        let fault = faults(signals, dt);
+        let (e1, e2, e3) = g.errors(signals);
+        let s = g.surface(&e1, &e2, &e3);
+        let sw = g.switching.eval(&s);
+        let switching_term: [T; L] = core::array::from_fn(|i| {
+            let magnitude = lanes::add(
+                g.h[i],
+                lanes::add(
+                    lanes::mul(g.kp[i], e1[i].abs()),
+                    lanes::mul(g.kd[i], e2[i].abs()),
+                ),
+            );
+            -lanes::mul(magnitude, sw[i])
+        });
+        let (u, saturated) = g.limits.clamp(&switching_term);
+        let mut out = OutputLanes {
+            u,
+            pd_term: [T::ZERO; L],
+            integral_term: [T::ZERO; L],
+            switching_term,
+            equivalent_term: [T::ZERO; L],
+            s,
+            saturated,
+            fault,
+        };
+        out.apply_faults();
+        out
+    }
 }
 
 #[cfg(test)]
