@@ -12,7 +12,11 @@
 //! for it); per-lane divergence marks a lane failed while the others go on. The
 //! per-sample part (reference, sensing, controller, counters, metrics, outcome) is the scalar
 //! loop's own code ([`crate::Simulation`]'s), lane by lane; the reference is evaluated once per
-//! instant for the whole batch.
+//! instant for the whole batch. When every lane runs VSCPID, or every lane VSPID (as a study
+//! batches its runs, one controller at a time), the lanes' laws update together in their lane
+//! form ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`]: each lane the scalar
+//! law's bits, with the switching as selects) between each lane's sensing and the rest of its
+//! sample.
 //!
 //! **Same bits.** Every lane gives exactly the result of [`PreparedScenario::run`] for that
 //! scenario and controller (metrics, counters, failure time and message): the integration
@@ -27,6 +31,8 @@
 //! every lane; any sensing and controller. Anything else ([`lockstep_unsupported`] says why)
 //! runs lane by lane on the scalar path, with the same results.
 
+use vscpid_control::lanes::{OutputLanes, SignalLanes};
+use vscpid_control::{VscpidLanes, VspidLanes};
 use vscpid_ode::{integrate_rk4_lanes, LaneSystem};
 use vscpid_plant::{PaperLanes, Plant, PlantLanes, PlantOutputs, TwoChamberLanes};
 
@@ -37,7 +43,7 @@ use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
-use crate::simulation::LoopCore;
+use crate::simulation::{LoopCore, Sensed};
 
 /// Runs per lockstep batch: 16 in a build with AVX2 (`RUSTFLAGS="-C target-cpu=x86-64-v3"` or
 /// `native` on a CPU that has it: four `f64` per vector), 8 otherwise (the portable x86-64
@@ -284,6 +290,52 @@ where
     }
 }
 
+/// The lanes' control laws updated together, when every lane's law is VSCPID or every lane's
+/// is VSPID with one switching kind (the static laws: a lane's law then has no state its
+/// `LoopCore` would need); otherwise each lane's `LoopCore` updates its own law.
+enum LaneLaws<const L: usize> {
+    Vscpid(VscpidLanes<f64, L>),
+    Vspid(VspidLanes<f64, L>),
+}
+
+impl<const L: usize> LaneLaws<L> {
+    /// The lane form of `laws` (`L` of them, padding included), if they have one.
+    fn of(laws: &[ScenarioLaw; L]) -> Option<Self> {
+        /// `f` of every lane's law, if `Some` for each.
+        fn each<T: Copy, const L: usize>(
+            laws: &[ScenarioLaw; L],
+            f: impl Fn(&ScenarioLaw) -> Option<T>,
+        ) -> Option<[T; L]> {
+            let mut out = [f(&laws[0])?; L];
+            for (o, law) in out.iter_mut().zip(laws) {
+                *o = f(law)?;
+            }
+            Some(out)
+        }
+        let vscpid = |l: &ScenarioLaw| match l {
+            ScenarioLaw::Vscpid(v) => Some(*v),
+            _ => None,
+        };
+        let vspid = |l: &ScenarioLaw| match l {
+            ScenarioLaw::Vspid(v) => Some(*v),
+            _ => None,
+        };
+        if let Some(laws) = each(laws, vscpid) {
+            return VscpidLanes::of(&laws).map(Self::Vscpid);
+        }
+        each(laws, vspid).and_then(|laws| VspidLanes::of(&laws).map(Self::Vspid))
+    }
+
+    /// Every lane's update (the scalar laws' bits).
+    #[inline]
+    fn update(&self, signals: &SignalLanes<f64, L>, dt: f64) -> OutputLanes<f64, L> {
+        match self {
+            Self::Vscpid(l) => l.update(signals, dt),
+            Self::Vspid(l) => l.update(signals, dt),
+        }
+    }
+}
+
 /// One lane's scenario parts.
 struct Lane<'a, P> {
     prepared: &'a PreparedScenario,
@@ -395,6 +447,14 @@ where
             watches.push(OutcomeObserver::new(l.prepared.scenario()));
         }
     }
+    let laws: Option<[ScenarioLaw; L]> = lanes
+        .iter()
+        .map(|l| l.prepared.law(l.index).copied())
+        .collect::<Option<Vec<_>>>()
+        .and_then(|v| v.try_into().ok());
+    let lane_laws = laws.as_ref().and_then(LaneLaws::of);
+    let mut signals = SignalLanes::<f64, L>::zeros();
+    let mut sensed: Vec<Option<Sensed>> = vec![None; n];
     let mut errors: Vec<Option<SimError>> = vec![None; n];
     let mut marks = [None; L];
     let mut truth = [PlantOutputs::default(); L];
@@ -456,9 +516,28 @@ where
                 continue;
             }
             let xi = core::array::from_fn(|c| x[c][i]);
-            let record = cores[i].step_with_outputs(xi, steps_taken, r, (f[i], df[i]), truth[i]);
-            metrics[i].on_sample(&record);
-            watches[i].on_sample(&record);
+            let load = (f[i], df[i]);
+            if lane_laws.is_some() {
+                let lane = cores[i].sense_with_outputs(xi, steps_taken, r, load, truth[i]);
+                signals.set(i, &lane.signals);
+                sensed[i] = Some(lane);
+            } else {
+                let record = cores[i].step_with_outputs(xi, steps_taken, r, load, truth[i]);
+                metrics[i].on_sample(&record);
+                watches[i].on_sample(&record);
+            }
+        }
+        if let Some(laws) = &lane_laws {
+            // The lanes' laws together, then each lane's sample as `step_with_outputs` ends it
+            // (a lane that failed above has no sensed sample).
+            let out = laws.update(&signals, ts);
+            for (i, lane) in sensed.iter_mut().enumerate() {
+                if let Some(lane) = lane.take() {
+                    let record = cores[i].complete(lane, out.lane(i));
+                    metrics[i].on_sample(&record);
+                    watches[i].on_sample(&record);
+                }
+            }
         }
         if alive == 0 {
             break;

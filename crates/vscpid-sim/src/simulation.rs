@@ -98,6 +98,17 @@ impl<P> Clone for Env<'_, P> {
 
 impl<P> Copy for Env<'_, P> {}
 
+/// A sample sensed, before the controller's update ([`LoopCore::sense`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sensed {
+    reference: ReferenceSample,
+    load_force_n: f64,
+    truth: PlantOutputs,
+    measured: crate::sensing::Measured,
+    /// What the controller is given.
+    pub(crate) signals: TrackingSignals<f64>,
+}
+
 /// The state of one loop (everything that changes), apart from what it runs on ([`Env`]).
 #[derive(Clone, Debug)]
 pub(crate) struct LoopCore<C, const N: usize> {
@@ -223,16 +234,28 @@ where
 
     /// The rest of a sample once the load `(FL, FL')` at `t_k` and the true outputs `truth`
     /// (`Plant::outputs` at the state, under the held spool command and that load) are known:
-    /// sensing, controller, counters, record.
+    /// sensing ([`LoopCore::sense`]), controller, then counters and record
+    /// ([`LoopCore::complete`]).
     fn finish_sample(
+        &mut self,
+        reference_sample: ReferenceSample,
+        load: (f64, f64),
+        truth: PlantOutputs,
+    ) -> SampleRecord {
+        let sensed = self.sense(reference_sample, load, truth);
+        let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
+        self.complete(sensed, out)
+    }
+
+    /// The first part of [`LoopCore::finish_sample`]: the held load, the measurement and the
+    /// controller's signals.
+    #[inline]
+    fn sense(
         &mut self,
         reference_sample: ReferenceSample,
         (f, df): (f64, f64),
         truth: PlantOutputs,
-    ) -> SampleRecord {
-        let ts = self.ts;
-        let k = self.next;
-        let t = k as f64 * ts;
+    ) -> Sensed {
         self.held.load_force_n = f;
         self.held.load_force_rate_n_per_s = df;
         let measured = self.sensing.measure(&truth);
@@ -245,7 +268,21 @@ where
             velocity: measured.velocity_m_s,
             acceleration: measured.acceleration_m_s2,
         };
-        let out: ControlOutput<f64> = self.controller.update(&signals, ts);
+        Sensed {
+            reference: reference_sample,
+            load_force_n: f,
+            truth,
+            measured,
+            signals,
+        }
+    }
+
+    /// The last part of [`LoopCore::finish_sample`] once the controller has given `out` for
+    /// `sensed.signals`: the held spool command, counters, the record.
+    #[inline]
+    pub(crate) fn complete(&mut self, sensed: Sensed, out: ControlOutput<f64>) -> SampleRecord {
+        let k = self.next;
+        let t = k as f64 * self.ts;
         if out.fault != Fault::None {
             self.stats.controller_faults += 1;
         }
@@ -264,12 +301,12 @@ where
         SampleRecord {
             step: k,
             time_s: t,
-            reference: reference_sample,
-            plant: truth,
-            measured,
+            reference: sensed.reference,
+            plant: sensed.truth,
+            measured: sensed.measured,
             control: out,
             spool_command_m: spool,
-            load_force_n: f,
+            load_force_n: sensed.load_force_n,
         }
     }
 
@@ -289,10 +326,27 @@ where
         load: (f64, f64),
         truth: PlantOutputs,
     ) -> SampleRecord {
+        let sensed = self.sense_with_outputs(x, rk4_steps, reference, load, truth);
+        let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
+        self.complete(sensed, out)
+    }
+
+    /// [`LoopCore::step_with_outputs`] up to the controller: for a batch whose lanes' laws
+    /// update together ([`vscpid_control::VscpidLanes`]); [`LoopCore::complete`] finishes the
+    /// sample with the lane's output.
+    #[inline]
+    pub(crate) fn sense_with_outputs(
+        &mut self,
+        x: [f64; N],
+        rk4_steps: u64,
+        reference: ReferenceSample,
+        load: (f64, f64),
+        truth: PlantOutputs,
+    ) -> Sensed {
         self.x = x;
         self.stats.rk4_steps += rk4_steps;
         let reference = self.reference_override.unwrap_or(reference);
-        self.finish_sample(reference, load, truth)
+        self.sense(reference, load, truth)
     }
 
     /// The spool command (m) held since the last sample.

@@ -36,19 +36,37 @@ fn variant(j: usize, load_time_s: f64) -> Scenario {
     s
 }
 
+/// Runs `scenarios` batched and one by one and compares them bit for bit, three times: the
+/// controllers mixed within a batch (lane `j` runs controller `j % 3`: the lanes' laws update
+/// one by one), and every lane running VSPID, then VSCPID (as a study batches them: the lanes'
+/// laws update together, `VspidLanes`, `VscpidLanes`). Returns the failed runs of the first.
 fn check(scenarios: &[Scenario], needs: MetricNeeds) -> usize {
     let prepared: Vec<PreparedScenario> = scenarios
         .iter()
         .map(|s| PreparedScenario::new(s).unwrap())
         .collect();
-    let lanes: Vec<(&PreparedScenario, usize)> = prepared
-        .iter()
-        .enumerate()
-        .map(|(j, p)| (p, j % 3))
-        .collect();
     for p in &prepared {
         assert_eq!(lockstep_unsupported(p), None);
     }
+    let names = prepared[0].scenario().controllers.clone();
+    assert_eq!(names[1].name(), "VSPID");
+    assert_eq!(names[2].name(), "VSCPID");
+    let mixed = check_layout(&prepared, |j| j % 3, needs);
+    check_layout(&prepared, |_| 1, needs);
+    check_layout(&prepared, |_| 2, needs);
+    mixed
+}
+
+fn check_layout(
+    prepared: &[PreparedScenario],
+    controller: impl Fn(usize) -> usize,
+    needs: MetricNeeds,
+) -> usize {
+    let lanes: Vec<(&PreparedScenario, usize)> = prepared
+        .iter()
+        .enumerate()
+        .map(|(j, p)| (p, controller(j)))
+        .collect();
     let batched = run_lockstep(&lanes, needs);
     assert_eq!(batched.len(), lanes.len());
     let mut failed = 0;
