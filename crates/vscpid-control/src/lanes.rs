@@ -177,6 +177,8 @@ pub(crate) fn map2<T: Real, const L: usize>(
 }
 
 /// `crate::num::sat` as selects: NaN → 0, then `[-BIG, BIG]` (the same value for every `x`).
+/// Calling `num::sat` here instead keeps its branches: a paper study's batches then took 6.7 %
+/// more instructions and 53 % more mispredicted branches (stop 20, `bench/callgrind.py`).
 #[inline]
 pub(crate) fn sat<T: Real>(x: T) -> T {
     let b = big::<T>();
