@@ -10,8 +10,10 @@
 //! [`VspidLanes`](crate::VspidLanes) (eq. (26)); their tests compare every lane with the scalar
 //! law over random and hostile signals.
 //!
-//! On a microcontroller there is one loop: use the scalar laws (their branches are cheaper there
-//! than selects, `docs/embedded.md`).
+//! On a microcontroller there is one loop: use the scalar laws. Their branches are cheaper there
+//! than selects: the same selects in the scalar laws cost the Cortex-M4 1.5–5 % more
+//! instructions per update (`docs/performance.md`, "Where a batch's time goes, in
+//! instructions").
 
 use crate::num::big;
 use crate::{ControlOutput, Fault, Real, Switching, TrackingSignals};
