@@ -57,6 +57,7 @@ enum Command {
     #[command(long_about = commands::scenario::LONG_ABOUT)]
     Scenario(commands::scenario::Args),
     /// Measure the simulator on this machine (Markdown table; `--cost-model` for the scaling).
+    #[command(long_about = commands::bench::LONG_ABOUT)]
     Bench(commands::bench::Args),
     /// Paired Monte Carlo study of a scenario's controllers under parameter and load uncertainty
     /// (`robustness`: the built-in study), optionally one shard of it.

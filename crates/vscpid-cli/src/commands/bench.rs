@@ -31,10 +31,9 @@ use vscpid_sim::{builtin, run_scenario, MetricNeeds, PreparedScenario, Scenario}
 use super::common::load_scenario;
 use super::Context;
 
-/// Arguments of `vscpid bench`.
-#[derive(Debug, clap::Args)]
-#[command(
-    long_about = "Measure the simulator on this machine and print a Markdown table: for \
+/// The long help of `vscpid bench`.
+pub const LONG_ABOUT: &str =
+    "Measure the simulator on this machine and print a Markdown table: for \
 each plant model at the default sample rate, simulated seconds per second, nanoseconds \
 per controller update and per RK4 substep, with the machine it ran on. Takes about 8 seconds. \
 Times are the thread's CPU time where Linux provides it (so a loaded machine does not inflate \
@@ -43,11 +42,14 @@ them), averaged over at least 0.25 s per figure; else, or with --wall, the best 
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\n\
 A second table gives the per-run time of study runs (one plant per lane × the controllers), one \
-by one and in lockstep batches (8 lanes, 16 in a build with AVX2), the batches' plant side alone (replayed from the recorded runs) and the \
-divider's floor of that plant side, each the least of --repeats interleaved rounds.\n\n\
+by one and in lockstep batches (8 lanes, 16 in a build with AVX2), the batches' plant side alone \
+(replayed from the recorded runs) and the divider's floor of that plant side, each the least of \
+--repeats interleaved rounds.\n\n\
 --scenario FILE times every controller of a scenario file instead, alone and batched (--json \
-for one JSON line)."
-)]
+for one JSON line).";
+
+/// Arguments of `vscpid bench`.
+#[derive(Debug, clap::Args)]
 pub struct Args {
     /// Also measure the cost model (duration, sample rate, substeps, fidelity).
     #[arg(long)]
