@@ -7,8 +7,9 @@
 //! the scalar one in the same order; only the branches are written as selects, each with the
 //! scalar branch's own comparison, so the compiler can vectorise the loops over the lanes. The
 //! laws with a lane form are the static ones, [`VscpidLanes`](crate::VscpidLanes) (eq. (8)) and
-//! [`VspidLanes`](crate::VspidLanes) (eq. (26)); their tests compare every lane with the scalar
-//! law over random and hostile signals.
+//! [`VspidLanes`](crate::VspidLanes) (eq. (26)), and the PID baseline,
+//! [`PidLanes`](crate::PidLanes), which holds every lane's state; their tests compare every lane
+//! with the scalar law over random and hostile signals (for the PID, over sequences of updates).
 //!
 //! On a microcontroller there is one loop: use the scalar laws. Their branches are cheaper there
 //! than selects: the same selects in the scalar laws cost the Cortex-M4 1.5–5 % more
@@ -204,6 +205,22 @@ pub(crate) fn mul<T: Real>(a: T, b: T) -> T {
 #[inline]
 pub(crate) fn add<T: Real>(a: T, b: T) -> T {
     sat(a + b)
+}
+
+/// `sat(a - b)` (`crate::num::sub`).
+#[inline]
+pub(crate) fn sub<T: Real>(a: T, b: T) -> T {
+    sat(a - b)
+}
+
+/// The saturated errors `e1, e2, e3` of eq. (4) (`crate::num::errors`) of every lane.
+#[inline]
+pub(crate) fn errors<T: Real, const L: usize>(s: &SignalLanes<T, L>) -> ([T; L], [T; L], [T; L]) {
+    (
+        map2(&s.position, &s.reference_position, sub),
+        map2(&s.velocity, &s.reference_velocity, sub),
+        map2(&s.acceleration, &s.reference_acceleration, sub),
+    )
 }
 
 /// [`Real::sign`] as selects: +1, -1, 0 at ±0 and NaN.

@@ -141,15 +141,15 @@ impl<T: Real> PidConfig<T> {
 
 /// The PID state: integral term, derivative filter and the last sample (for bumpless changes).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct PidState<T> {
+pub(crate) struct PidState<T> {
     /// Integral term `I` (output units), already with the paper's minus sign.
-    integral: T,
+    pub(crate) integral: T,
     /// Last (filtered) derivative `e1'` (m/s).
-    derivative: T,
+    pub(crate) derivative: T,
     /// Last `e1` (m).
-    last_e1: T,
+    pub(crate) last_e1: T,
     /// `false` until the first valid update after construction or reset.
-    primed: bool,
+    pub(crate) primed: bool,
 }
 
 impl<T: Real> PidState<T> {
@@ -168,15 +168,15 @@ impl<T: Real> PidState<T> {
 /// update's time, see `docs/performance-history.md`). A pure function of `(config, dt)`, computed with the
 /// same expressions as before, so outputs are bit-for-bit unchanged.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct DtFactors<T> {
+pub(crate) struct DtFactors<T> {
     /// The `dt` these are for; 0 (never a valid `dt`) means "not computed yet".
     dt: T,
     /// `β = exp(-dt/τ)` of [`DerivativeMode::Filtered`] (0 otherwise).
-    beta: T,
+    pub(crate) beta: T,
     /// `(1 - β)/dt`, saturated.
-    gain: T,
+    pub(crate) gain: T,
     /// `1 - exp(-dt/Tt)` of [`AntiWindup::BackCalculation`] (0 otherwise).
-    tracking: T,
+    pub(crate) tracking: T,
 }
 
 impl<T: Real> DtFactors<T> {
@@ -189,7 +189,7 @@ impl<T: Real> DtFactors<T> {
         }
     }
 
-    fn compute(cfg: &PidConfig<T>, dt: T) -> Self {
+    pub(crate) fn compute(cfg: &PidConfig<T>, dt: T) -> Self {
         let beta = match cfg.derivative {
             DerivativeMode::Filtered { time_constant_s } => (-(dt / time_constant_s)).exp(),
             _ => T::ZERO,
@@ -239,7 +239,7 @@ impl<T: Real> DtFactors<T> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pid<T> {
     config: PidConfig<T>,
-    state: PidState<T>,
+    pub(crate) state: PidState<T>,
     factors: DtFactors<T>,
 }
 

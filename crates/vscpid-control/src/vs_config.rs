@@ -1,7 +1,7 @@
 //! The configuration shared by the variable-structure laws VSPID (eq. (26)) and VSCPID (eq. (8)).
 
 use crate::error::ConfigError;
-use crate::lanes::{self, LimitLanes, SignalLanes, SwitchingLanes};
+use crate::lanes::{self, LimitLanes, SwitchingLanes};
 use crate::{OutputLimits, Real, Switching, VsGains};
 
 /// A validated, immutable configuration of a variable-structure law: the VS gains of eq. (5),
@@ -76,18 +76,6 @@ impl<T: Real, const L: usize> VsLanes<T, L> {
                 max: core::array::from_fn(|i| c[i].limits.max()),
             },
         })
-    }
-
-    /// The saturated errors of eq. (4) (`crate::num::errors`) of every lane.
-    #[inline]
-    pub(crate) fn errors(&self, s: &SignalLanes<T, L>) -> ([T; L], [T; L], [T; L]) {
-        (
-            lanes::map2(&s.position, &s.reference_position, |a, b| lanes::sat(a - b)),
-            lanes::map2(&s.velocity, &s.reference_velocity, |a, b| lanes::sat(a - b)),
-            lanes::map2(&s.acceleration, &s.reference_acceleration, |a, b| {
-                lanes::sat(a - b)
-            }),
-        )
     }
 
     /// The sliding surface of eq. (5) ([`crate::sliding_surface`]) of every lane.

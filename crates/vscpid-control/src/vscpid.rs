@@ -108,7 +108,7 @@ impl<T: Real, const L: usize> VscpidLanes<T, L> {
     pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let g = &self.lanes;
         let fault = faults(signals, dt);
-        let (e1, e2, e3) = g.errors(signals);
+        let (e1, e2, e3) = lanes::errors(signals);
         let s = g.surface(&e1, &e2, &e3);
         let pd_term: [T; L] = core::array::from_fn(|i| {
             -lanes::add(lanes::mul(g.kp[i], e1[i]), lanes::mul(g.kd[i], e2[i]))

@@ -1,12 +1,14 @@
-//! The lane forms of the static laws (`VscpidLanes`, `VspidLanes`) against the scalar laws: every
-//! lane gives the scalar update's bits, over ordinary, huge, tiny and non-finite signals, every
-//! switching function, per-lane gains and limits, and a bad `dt`.
+//! The lane forms of the laws (`VscpidLanes`, `VspidLanes`, `PidLanes`) against the scalar laws:
+//! every lane gives the scalar update's bits, over ordinary, huge, tiny and non-finite signals,
+//! every switching function, per-lane gains and limits, and a bad `dt`; for the PID, which has a
+//! state, over sequences of updates, with every derivative mode and anti-windup strategy.
 
 use proptest::prelude::*;
 use vscpid_control::lanes::{OutputLanes, SignalLanes};
 use vscpid_control::{
-    ControlLaw, ControlOutput, OutputLimits, Switching, TrackingSignals, VsGains, Vscpid,
-    VscpidConfig, VscpidLanes, Vspid, VspidConfig, VspidLanes,
+    AntiWindup, ControlLaw, ControlOutput, DerivativeMode, OutputLimits, Pid, PidConfig, PidGains,
+    PidLanes, Switching, TrackingSignals, VsGains, Vscpid, VscpidConfig, VscpidLanes, Vspid,
+    VspidConfig, VspidLanes,
 };
 
 const L: usize = 8;
@@ -130,7 +132,7 @@ fn lanes_of(signals: &[TrackingSignals<f64>; L]) -> SignalLanes<f64, L> {
 
 fn check(
     got: &OutputLanes<f64, L>,
-    scalar: impl Fn(usize) -> ControlOutput<f64>,
+    mut scalar: impl FnMut(usize) -> ControlOutput<f64>,
 ) -> Result<(), TestCaseError> {
     for i in 0..L {
         let want = scalar(i);
@@ -252,4 +254,105 @@ fn mixed_switching_kinds_have_no_lane_form() {
     assert!(VscpidLanes::of(&laws).is_none());
     let same: [Vscpid<f64>; L] = core::array::from_fn(|_| laws[0]);
     assert!(VscpidLanes::of(&same).is_some());
+}
+
+/// One derivative mode kind for every lane, with per-lane time constants.
+fn derivative() -> impl Strategy<Value = [DerivativeMode<f64>; L]> {
+    let taus = || prop::array::uniform8(positive());
+    prop_oneof![
+        Just([DerivativeMode::MeasuredRate; L]),
+        taus().prop_map(|t| t.map(|time_constant_s| DerivativeMode::Filtered { time_constant_s })),
+        taus().prop_map(
+            |t| t.map(|time_constant_s| DerivativeMode::FilteredTustin { time_constant_s })
+        ),
+    ]
+}
+
+/// One anti-windup kind for every lane, with per-lane tracking times.
+fn anti_windup() -> impl Strategy<Value = [AntiWindup<f64>; L]> {
+    prop_oneof![
+        Just([AntiWindup::None; L]),
+        Just([AntiWindup::Conditional; L]),
+        prop::array::uniform8(positive())
+            .prop_map(|t| t.map(|tracking_time_s| AntiWindup::BackCalculation { tracking_time_s })),
+    ]
+}
+
+/// Small signals most of the time (so that integrals, filters and limits interact over a
+/// sequence), the hostile values of `value()` now and then.
+fn pid_signals() -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
+    let v = || prop_oneof![12 => -0.05..0.05f64, 1 => value()];
+    prop::array::uniform8(prop::array::uniform7(v())).prop_map(|lanes| {
+        lanes.map(|v| TrackingSignals {
+            reference_position: v[0],
+            reference_velocity: v[1],
+            reference_acceleration: v[2],
+            reference_jerk: v[3],
+            position: v[4],
+            velocity: v[5],
+            acceleration: v[6],
+        })
+    })
+}
+
+/// The sample period of one update: mostly the same, sometimes another or a bad one (a `dt`
+/// change recomputes the filter and tracking factors).
+fn pid_dt() -> impl Strategy<Value = f64> {
+    prop_oneof![12 => Just(1e-4), 2 => 1e-5..1e-2f64, 1 => Just(0.0), 1 => Just(f64::NAN)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(1000))]
+
+    #[test]
+    fn pid_lanes_equal_the_scalar_law_update_after_update(
+        kp in prop::array::uniform8(gain()),
+        ki in prop::array::uniform8(gain()),
+        kd in prop::array::uniform8(gain()),
+        d in derivative(),
+        aw in anti_windup(),
+        lim in prop::array::uniform8(limits()),
+        steps in prop::collection::vec((pid_signals(), pid_dt()), 1..24),
+        warm_up in 0usize..3,
+    ) {
+        let mut laws: [Pid<f64>; L] = core::array::from_fn(|i| {
+            let gains = PidGains { kp: kp[i], ki: ki[i], kd: kd[i] };
+            Pid::new(PidConfig::try_new(gains, d[i], lim[i], aw[i]).expect("valid"))
+        });
+        // Lanes made from laws that have already run carry their states.
+        for (sig, dt) in steps.iter().take(warm_up) {
+            for (law, s) in laws.iter_mut().zip(sig) {
+                law.update(s, *dt);
+            }
+        }
+        let mut lanes = PidLanes::of(&laws).expect("one kind of each");
+        for (sig, dt) in &steps {
+            let got = lanes.update(&lanes_of(sig), *dt);
+            check(&got, |i| laws[i].update(&sig[i], *dt))?;
+        }
+    }
+}
+
+/// Lanes whose derivative modes or anti-windup strategies differ have no lane form.
+#[test]
+fn mixed_pid_kinds_have_no_lane_form() {
+    let limits = OutputLimits::try_new(-1.0, 1.0).unwrap();
+    let gains = PidGains {
+        kp: 1000.0,
+        ki: 10.0,
+        kd: 80.0,
+    };
+    let pid = |d, aw| Pid::new(PidConfig::try_new(gains, d, limits, aw).unwrap());
+    let base = pid(DerivativeMode::MeasuredRate, AntiWindup::Conditional);
+    let mut laws = [base; L];
+    assert!(PidLanes::of(&laws).is_some());
+    laws[3] = pid(
+        DerivativeMode::Filtered {
+            time_constant_s: 1e-3,
+        },
+        AntiWindup::Conditional,
+    );
+    assert!(PidLanes::of(&laws).is_none());
+    laws[3] = pid(DerivativeMode::MeasuredRate, AntiWindup::None);
+    assert!(PidLanes::of(&laws).is_none());
 }
