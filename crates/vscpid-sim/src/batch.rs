@@ -12,11 +12,11 @@
 //! for it); per-lane divergence marks a lane failed while the others go on. The
 //! per-sample part (reference, sensing, controller, counters, metrics, outcome) is the scalar
 //! loop's own code ([`crate::Simulation`]'s), lane by lane; the reference is evaluated once per
-//! instant for the whole batch. When every lane runs VSCPID, or every lane VSPID (as a study
-//! batches its runs, one controller at a time), the lanes' laws update together in their lane
-//! form ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`]: each lane the scalar
-//! law's bits, with the switching as selects) between each lane's sensing and the rest of its
-//! sample.
+//! instant for the whole batch. When every lane runs VSCPID, or every lane VSPID, or every lane
+//! a PID (as a study batches its runs, one controller at a time), the lanes' laws update together
+//! in their lane form ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`],
+//! [`vscpid_control::PidLanes`]: each lane the scalar law's bits, with the branches as selects)
+//! between each lane's sensing and the rest of its sample.
 //!
 //! **Same bits.** Every lane gives exactly the result of [`PreparedScenario::run`] for that
 //! scenario and controller (metrics, counters, failure time and message): the integration
@@ -32,7 +32,7 @@
 //! runs lane by lane on the scalar path, with the same results.
 
 use vscpid_control::lanes::{OutputLanes, SignalLanes};
-use vscpid_control::{VscpidLanes, VspidLanes};
+use vscpid_control::{PidLanes, VscpidLanes, VspidLanes};
 use vscpid_ode::{integrate_rk4_lanes, LaneSystem};
 use vscpid_plant::{PaperLanes, Plant, PlantLanes, PlantOutputs, TwoChamberLanes};
 
@@ -43,7 +43,8 @@ use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
-use crate::simulation::{LoopCore, Sensed};
+use crate::sensing::Measured;
+use crate::simulation::LoopCore;
 
 /// Runs per lockstep batch: 16 in a build with AVX2 (`RUSTFLAGS="-C target-cpu=x86-64-v3"` or
 /// `native` on a CPU that has it: four `f64` per vector), 8 otherwise (the portable x86-64
@@ -291,11 +292,13 @@ where
 }
 
 /// The lanes' control laws updated together, when every lane's law is VSCPID or every lane's
-/// is VSPID with one switching kind (the static laws: a lane's law then has no state its
-/// `LoopCore` would need); otherwise each lane's `LoopCore` updates its own law.
+/// is VSPID with one switching kind, or every lane's is a PID with one derivative mode and one
+/// anti-windup kind; otherwise each lane's `LoopCore` updates its own law. A PID's state is then
+/// held here, not by the lane's `LoopCore`, whose law is not used.
 enum LaneLaws<const L: usize> {
     Vscpid(VscpidLanes<f64, L>),
     Vspid(VspidLanes<f64, L>),
+    Pid(PidLanes<f64, L>),
 }
 
 impl<const L: usize> LaneLaws<L> {
@@ -320,18 +323,26 @@ impl<const L: usize> LaneLaws<L> {
             ScenarioLaw::Vspid(v) => Some(*v),
             _ => None,
         };
+        let pid = |l: &ScenarioLaw| match l {
+            ScenarioLaw::Pid(v) => Some(*v),
+            _ => None,
+        };
         if let Some(laws) = each(laws, vscpid) {
             return VscpidLanes::of(&laws).map(Self::Vscpid);
         }
-        each(laws, vspid).and_then(|laws| VspidLanes::of(&laws).map(Self::Vspid))
+        if let Some(laws) = each(laws, vspid) {
+            return VspidLanes::of(&laws).map(Self::Vspid);
+        }
+        each(laws, pid).and_then(|laws| PidLanes::of(&laws).map(Self::Pid))
     }
 
     /// Every lane's update (the scalar laws' bits).
     #[inline]
-    fn update(&self, signals: &SignalLanes<f64, L>, dt: f64) -> OutputLanes<f64, L> {
+    fn update(&mut self, signals: &SignalLanes<f64, L>, dt: f64) -> OutputLanes<f64, L> {
         match self {
             Self::Vscpid(l) => l.update(signals, dt),
             Self::Vspid(l) => l.update(signals, dt),
+            Self::Pid(l) => l.update(signals, dt),
         }
     }
 }
@@ -452,9 +463,11 @@ where
         .map(|l| l.prepared.law(l.index).copied())
         .collect::<Option<Vec<_>>>()
         .and_then(|v| v.try_into().ok());
-    let lane_laws = laws.as_ref().and_then(LaneLaws::of);
+    let mut lane_laws = laws.as_ref().and_then(LaneLaws::of);
     let mut signals = SignalLanes::<f64, L>::zeros();
-    let mut sensed: Vec<Option<Sensed>> = vec![None; n];
+    // Each lane's measurement of the sample, between its sensing and its record (`sensed`).
+    let mut measured = vec![Measured::default(); n];
+    let mut sensed = [false; L];
     let mut errors: Vec<Option<SimError>> = vec![None; n];
     let mut marks = [None; L];
     let mut truth = [PlantOutputs::default(); L];
@@ -518,22 +531,23 @@ where
             let xi = core::array::from_fn(|c| x[c][i]);
             let load = (f[i], df[i]);
             if lane_laws.is_some() {
-                let lane = cores[i].sense_with_outputs(xi, steps_taken, r, load, truth[i]);
+                let lane = cores[i].sense_with_outputs(xi, steps_taken, &r, load, &truth[i]);
                 signals.set(i, &lane.signals);
-                sensed[i] = Some(lane);
+                measured[i] = lane.measured;
+                sensed[i] = true;
             } else {
-                let record = cores[i].step_with_outputs(xi, steps_taken, r, load, truth[i]);
+                let record = cores[i].step_with_outputs(xi, steps_taken, &r, load, &truth[i]);
                 metrics[i].on_sample(&record);
                 watches[i].on_sample(&record);
             }
         }
-        if let Some(laws) = &lane_laws {
+        if let Some(laws) = &mut lane_laws {
             // The lanes' laws together, then each lane's sample as `step_with_outputs` ends it
             // (a lane that failed above has no sensed sample).
             let out = laws.update(&signals, ts);
-            for (i, lane) in sensed.iter_mut().enumerate() {
-                if let Some(lane) = lane.take() {
-                    let record = cores[i].complete(lane, out.lane(i));
+            for i in 0..n {
+                if core::mem::take(&mut sensed[i]) {
+                    let record = cores[i].complete(&r, f[i], &truth[i], &measured[i], out.lane(i));
                     metrics[i].on_sample(&record);
                     watches[i].on_sample(&record);
                 }

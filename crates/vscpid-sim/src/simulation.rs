@@ -98,14 +98,11 @@ impl<P> Clone for Env<'_, P> {
 
 impl<P> Copy for Env<'_, P> {}
 
-/// A sample sensed, before the controller's update ([`LoopCore::sense`]).
+/// A sample sensed, before the controller's update ([`LoopCore::sense`]): the measurement
+/// (kept for the record) and what the controller is given.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sensed {
-    reference: ReferenceSample,
-    load_force_n: f64,
-    truth: PlantOutputs,
-    measured: crate::sensing::Measured,
-    /// What the controller is given.
+    pub(crate) measured: crate::sensing::Measured,
     pub(crate) signals: TrackingSignals<f64>,
 }
 
@@ -242,9 +239,9 @@ where
         load: (f64, f64),
         truth: PlantOutputs,
     ) -> SampleRecord {
-        let sensed = self.sense(reference_sample, load, truth);
+        let sensed = self.sense(&reference_sample, load, &truth);
         let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
-        self.complete(sensed, out)
+        self.complete(&reference_sample, load.0, &truth, &sensed.measured, out)
     }
 
     /// The first part of [`LoopCore::finish_sample`]: the held load, the measurement and the
@@ -252,13 +249,13 @@ where
     #[inline]
     fn sense(
         &mut self,
-        reference_sample: ReferenceSample,
+        reference_sample: &ReferenceSample,
         (f, df): (f64, f64),
-        truth: PlantOutputs,
+        truth: &PlantOutputs,
     ) -> Sensed {
         self.held.load_force_n = f;
         self.held.load_force_rate_n_per_s = df;
-        let measured = self.sensing.measure(&truth);
+        let measured = self.sensing.measure(truth);
         let signals = TrackingSignals {
             reference_position: reference_sample.position_m,
             reference_velocity: reference_sample.velocity_m_s,
@@ -268,19 +265,21 @@ where
             velocity: measured.velocity_m_s,
             acceleration: measured.acceleration_m_s2,
         };
-        Sensed {
-            reference: reference_sample,
-            load_force_n: f,
-            truth,
-            measured,
-            signals,
-        }
+        Sensed { measured, signals }
     }
 
-    /// The last part of [`LoopCore::finish_sample`] once the controller has given `out` for
-    /// `sensed.signals`: the held spool command, counters, the record.
+    /// The last part of [`LoopCore::finish_sample`] once the controller has given `out` for the
+    /// sensed signals: the held spool command, counters, the record (of the sample's reference,
+    /// load force, true outputs and measurement).
     #[inline]
-    pub(crate) fn complete(&mut self, sensed: Sensed, out: ControlOutput<f64>) -> SampleRecord {
+    pub(crate) fn complete(
+        &mut self,
+        reference: &ReferenceSample,
+        load_force_n: f64,
+        truth: &PlantOutputs,
+        measured: &crate::sensing::Measured,
+        out: ControlOutput<f64>,
+    ) -> SampleRecord {
         let k = self.next;
         let t = k as f64 * self.ts;
         if out.fault != Fault::None {
@@ -301,12 +300,12 @@ where
         SampleRecord {
             step: k,
             time_s: t,
-            reference: sensed.reference,
-            plant: sensed.truth,
-            measured: sensed.measured,
+            reference: *reference,
+            plant: *truth,
+            measured: *measured,
             control: out,
             spool_command_m: spool,
-            load_force_n: sensed.load_force_n,
+            load_force_n,
         }
     }
 
@@ -316,19 +315,19 @@ where
     /// [`LoopCore::step`] would take it, from the reference, the load `(FL, FL')` and the
     /// plant's true outputs at that instant, computed by the caller (the batch evaluates them
     /// for all lanes at once, with the bits of [`Disturbance::evaluate`] and [`Plant::outputs`]).
-    /// Only for a loop with one plant phase and a load that needs no motion (what a batch
-    /// requires).
+    /// Only for a loop with one plant phase, a load that needs no motion and no reference
+    /// override (what a batch's loops are).
     pub(crate) fn step_with_outputs(
         &mut self,
         x: [f64; N],
         rk4_steps: u64,
-        reference: ReferenceSample,
+        reference: &ReferenceSample,
         load: (f64, f64),
-        truth: PlantOutputs,
+        truth: &PlantOutputs,
     ) -> SampleRecord {
         let sensed = self.sense_with_outputs(x, rk4_steps, reference, load, truth);
         let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
-        self.complete(sensed, out)
+        self.complete(reference, load.0, truth, &sensed.measured, out)
     }
 
     /// [`LoopCore::step_with_outputs`] up to the controller: for a batch whose lanes' laws
@@ -339,13 +338,13 @@ where
         &mut self,
         x: [f64; N],
         rk4_steps: u64,
-        reference: ReferenceSample,
+        reference: &ReferenceSample,
         load: (f64, f64),
-        truth: PlantOutputs,
+        truth: &PlantOutputs,
     ) -> Sensed {
+        debug_assert!(self.reference_override.is_none(), "a batch has no override");
         self.x = x;
         self.stats.rk4_steps += rk4_steps;
-        let reference = self.reference_override.unwrap_or(reference);
         self.sense(reference, load, truth)
     }
 

@@ -2,7 +2,9 @@
 
 use vscpid_sim::batch::{lockstep_unsupported, run_classified_prepared, run_lockstep, LANES};
 use vscpid_sim::disturbance::DisturbanceSpec;
-use vscpid_sim::scenario::PlantModelKind;
+use vscpid_sim::scenario::{
+    AntiWindupKind, ControllerSpec, DerivativeKind, PidSpec, PlantModelKind,
+};
 use vscpid_sim::sensing::SensingSpec;
 use vscpid_sim::{builtin, MetricNeeds, PreparedScenario, Scenario};
 
@@ -33,13 +35,29 @@ fn variant(j: usize, load_time_s: f64) -> Scenario {
         // A stiff oil column that 4 RK4 substeps at 10 kHz cannot integrate: the lane diverges.
         s.uncertainty.bulk_modulus = 400.0;
     }
+    // PIDs with an integral in play (per-lane gains): conditional integration with the measured
+    // rate (controller 0), and back-calculation with a filtered derivative (controller 3).
+    let ControllerSpec::Pid(pid) = &mut s.controllers[0] else {
+        panic!("paper-dynamic's first controller is its PID");
+    };
+    pid.ki = 400.0 * f;
+    s.controllers.push(ControllerSpec::Pid(PidSpec {
+        name: "PID filtered".into(),
+        ki: 400.0 * f,
+        derivative: DerivativeKind::Filtered,
+        derivative_time_constant_s: 1e-3 * (1.0 + f),
+        anti_windup: AntiWindupKind::BackCalculation,
+        tracking_time_s: 0.01,
+        ..PidSpec::default()
+    }));
     s
 }
 
-/// Runs `scenarios` batched and one by one and compares them bit for bit, three times: the
-/// controllers mixed within a batch (lane `j` runs controller `j % 3`: the lanes' laws update
-/// one by one), and every lane running VSPID, then VSCPID (as a study batches them: the lanes'
-/// laws update together, `VspidLanes`, `VscpidLanes`). Returns the failed runs of the first.
+/// Runs `scenarios` batched and one by one and compares them bit for bit: the controllers mixed
+/// within a batch (lane `j` runs controller `j % 4`: the lanes' laws update one by one), then
+/// every lane running the same controller, for each of the four (as a study batches them: the
+/// lanes' laws update together, `PidLanes`, `VspidLanes`, `VscpidLanes`). Returns the failed
+/// runs of the first.
 fn check(scenarios: &[Scenario], needs: MetricNeeds) -> usize {
     let prepared: Vec<PreparedScenario> = scenarios
         .iter()
@@ -51,9 +69,11 @@ fn check(scenarios: &[Scenario], needs: MetricNeeds) -> usize {
     let names = prepared[0].scenario().controllers.clone();
     assert_eq!(names[1].name(), "VSPID");
     assert_eq!(names[2].name(), "VSCPID");
-    let mixed = check_layout(&prepared, |j| j % 3, needs);
-    check_layout(&prepared, |_| 1, needs);
-    check_layout(&prepared, |_| 2, needs);
+    assert_eq!(names[3].name(), "PID filtered");
+    let mixed = check_layout(&prepared, |j| j % 4, needs);
+    for controller in 0..4 {
+        check_layout(&prepared, |_| controller, needs);
+    }
     mixed
 }
 
