@@ -38,7 +38,7 @@ use vscpid_plant::{PaperLanes, Plant, PlantLanes, PlantOutputs, TwoChamberLanes}
 
 use crate::disturbance::{add_step, At, Disturbance};
 use crate::error::SimError;
-use crate::metrics::MetricNeeds;
+use crate::metrics::{CoreLanes, MetricNeeds};
 use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
@@ -435,6 +435,7 @@ where
     let n = chunk.len();
     let mut cores: Vec<LoopCore<ScenarioLaw, N>> = Vec::with_capacity(n);
     let mut metrics = Vec::with_capacity(n);
+    let mut metrics_configs = Vec::with_capacity(n);
     let mut watches = Vec::with_capacity(n);
     let mut x = [[0.0; L]; N];
     for (i, l) in lanes.iter().enumerate() {
@@ -455,6 +456,7 @@ where
             let mut mc = *l.prepared.metrics_config();
             mc.needs = needs;
             metrics.push(MetricsObserver::new(mc));
+            metrics_configs.push(mc);
             watches.push(OutcomeObserver::new(l.prepared.scenario()));
         }
     }
@@ -464,6 +466,10 @@ where
         .collect::<Option<Vec<_>>>()
         .and_then(|v| v.try_into().ok());
     let mut lane_laws = laws.as_ref().and_then(LaneLaws::of);
+    // With the laws in lane form and only the core metrics needed (a study's default, the
+    // robustness study's), the lanes' metrics are accumulated together and no record is built.
+    let core_only = lane_laws.is_some() && needs == MetricNeeds::CORE;
+    let mut core_metrics = CoreLanes::<L>::new();
     let mut signals = SignalLanes::<f64, L>::zeros();
     // Each lane's measurement of the sample, between its sensing and its record (`sensed`).
     let mut measured = vec![Measured::default(); n];
@@ -533,7 +539,9 @@ where
             if lane_laws.is_some() {
                 let lane = cores[i].sense_with_outputs(xi, steps_taken, &r, load, &truth[i]);
                 signals.set(i, &lane.signals);
-                measured[i] = lane.measured;
+                if !core_only {
+                    measured[i] = lane.measured;
+                }
                 sensed[i] = true;
             } else {
                 let record = cores[i].step_with_outputs(xi, steps_taken, &r, load, &truth[i]);
@@ -545,11 +553,25 @@ where
             // The lanes' laws together, then each lane's sample as `step_with_outputs` ends it
             // (a lane that failed above has no sensed sample).
             let out = laws.update(&signals, ts);
-            for i in 0..n {
-                if core::mem::take(&mut sensed[i]) {
-                    let record = cores[i].complete(&r, f[i], &truth[i], &measured[i], out.lane(i));
-                    metrics[i].on_sample(&record);
-                    watches[i].on_sample(&record);
+            if core_only {
+                // What `complete` and the observers do with the record, without the record: a
+                // failed lane's core metrics go on meaningless and are never read.
+                for i in 0..n {
+                    if core::mem::take(&mut sensed[i]) {
+                        let (_, time_s, _) = cores[i].advance(&out.lane(i));
+                        watches[i].observe(time_s, truth[i].position_m, out.fault[i]);
+                    }
+                }
+                let position: [f64; L] = core::array::from_fn(|i| truth[i].position_m);
+                core_metrics.push(t, &position, r.position_m);
+            } else {
+                for i in 0..n {
+                    if core::mem::take(&mut sensed[i]) {
+                        let out = out.lane(i);
+                        let record = cores[i].complete(&r, f[i], &truth[i], &measured[i], out);
+                        metrics[i].on_sample(&record);
+                        watches[i].on_sample(&record);
+                    }
                 }
             }
         }
@@ -564,12 +586,17 @@ where
                 None => {
                     metrics[i].finish();
                     watches[i].finish();
+                    let metrics = if core_only {
+                        core_metrics.accumulator(i, metrics_configs[i]).finish()
+                    } else {
+                        metrics[i].metrics()
+                    };
                     let p = lanes[i].prepared;
                     Ok(RunSummary {
                         scenario: p.scenario().name.clone(),
                         controller: p.scenario().controllers[lanes[i].index].name(),
                         plant: p.plants().name(),
-                        metrics: metrics[i].metrics(),
+                        metrics,
                         stats: cores[i].stats(),
                     })
                 }

@@ -262,23 +262,29 @@ impl OutcomeObserver {
     pub fn bound(&self) -> PositionBound {
         self.bound
     }
-}
 
-impl Observer for OutcomeObserver {
+    /// What it reads of one sample: its instant, the true position, the controller's fault.
     #[inline]
-    fn on_sample(&mut self, s: &SampleRecord) {
-        let y = s.plant.position_m.abs();
+    pub(crate) fn observe(&mut self, time_s: f64, position_m: f64, fault: vscpid_control::Fault) {
+        let y = position_m.abs();
         self.peak_abs_position_m = if y.is_nan() {
             f64::INFINITY
         } else {
             self.peak_abs_position_m.max(y)
         };
         if self.first_outside_s.is_none() && self.bound.exceeded_by(y) {
-            self.first_outside_s = Some(s.time_s);
+            self.first_outside_s = Some(time_s);
         }
-        if self.first_fault_s.is_none() && s.control.fault != vscpid_control::Fault::None {
-            self.first_fault_s = Some(s.time_s);
+        if self.first_fault_s.is_none() && fault != vscpid_control::Fault::None {
+            self.first_fault_s = Some(time_s);
         }
+    }
+}
+
+impl Observer for OutcomeObserver {
+    #[inline]
+    fn on_sample(&mut self, s: &SampleRecord) {
+        self.observe(s.time_s, s.plant.position_m, s.control.fault);
     }
 }
 

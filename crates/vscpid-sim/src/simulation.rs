@@ -280,6 +280,23 @@ where
         measured: &crate::sensing::Measured,
         out: ControlOutput<f64>,
     ) -> SampleRecord {
+        let (k, t, spool) = self.advance(&out);
+        SampleRecord {
+            step: k,
+            time_s: t,
+            reference: *reference,
+            plant: *truth,
+            measured: *measured,
+            control: out,
+            spool_command_m: spool,
+            load_force_n,
+        }
+    }
+
+    /// The part of [`LoopCore::complete`] that changes the loop: counters, the held spool
+    /// command, the next sample; returns the sample's index, instant and spool command (m).
+    #[inline]
+    pub(crate) fn advance(&mut self, out: &ControlOutput<f64>) -> (u64, f64, f64) {
         let k = self.next;
         let t = k as f64 * self.ts;
         if out.fault != Fault::None {
@@ -297,16 +314,7 @@ where
         if k == self.last {
             self.finished = true;
         }
-        SampleRecord {
-            step: k,
-            time_s: t,
-            reference: *reference,
-            plant: *truth,
-            measured: *measured,
-            control: out,
-            spool_command_m: spool,
-            load_force_n,
-        }
+        (k, t, spool)
     }
 
     /// For a lockstep batch ([`crate::batch`]): the plant state `x` at the next sample instant,
