@@ -35,6 +35,22 @@ pub fn rk4_step_lanes<S, const N: usize, const L: usize>(
 /// interval instead of once per step (where the right-hand side is not inlined, the compiler
 /// cannot see that and would zero them every step). [`LaneSystem::rhs`] writes every element of
 /// `dx`, which holds the previous step's values on entry.
+/// The stage state `x + c k` of every lane (inlined always: as a closure the compiler kept it a
+/// call, 4 % of a paper study's time, stop 21).
+#[inline(always)]
+fn stage<const N: usize, const L: usize>(
+    tmp: &mut [[f64; L]; N],
+    x: &[[f64; L]; N],
+    k: &[[f64; L]; N],
+    c: f64,
+) {
+    for ((t, x), k) in tmp.iter_mut().zip(x).zip(k) {
+        for ((t, x), k) in t.iter_mut().zip(x).zip(k) {
+            *t = x + c * k;
+        }
+    }
+}
+
 struct Stages<const N: usize, const L: usize> {
     k1: [[f64; L]; N],
     k2: [[f64; L]; N],
@@ -56,7 +72,7 @@ impl<const N: usize, const L: usize> Stages<N, L> {
     }
 
     /// One RK4 step of every lane of `x` (see [`rk4_step_lanes`]).
-    #[inline]
+    #[inline(always)]
     fn step<S>(&mut self, sys: &S, t: f64, h: f64, x: &mut [[f64; L]; N])
     where
         S: LaneSystem<N, L> + ?Sized,
@@ -69,13 +85,6 @@ impl<const N: usize, const L: usize> Stages<N, L> {
             tmp,
         } = self;
         let half = 0.5 * h;
-        let stage = |tmp: &mut [[f64; L]; N], x: &[[f64; L]; N], k: &[[f64; L]; N], c: f64| {
-            for j in 0..N {
-                for i in 0..L {
-                    tmp[j][i] = x[j][i] + c * k[j][i];
-                }
-            }
-        };
         sys.rhs(t, x, k1);
         stage(tmp, x, k1, half);
         sys.rhs(t + half, tmp, k2);
