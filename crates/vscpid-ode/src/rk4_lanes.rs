@@ -30,11 +30,6 @@ pub fn rk4_step_lanes<S, const N: usize, const L: usize>(
     Stages::new().step(sys, t, h, x);
 }
 
-/// The stage slopes and the stage state of one RK4 step, kept across the substeps of an
-/// interval: every step overwrites them whole before reading them, so they are zeroed once per
-/// interval instead of once per step (where the right-hand side is not inlined, the compiler
-/// cannot see that and would zero them every step). [`LaneSystem::rhs`] writes every element of
-/// `dx`, which holds the previous step's values on entry.
 /// The stage state `x + c k` of every lane (inlined always: as a closure the compiler kept it a
 /// call, 4 % of a paper study's time, stop 21).
 #[inline(always)]
@@ -51,6 +46,11 @@ fn stage<const N: usize, const L: usize>(
     }
 }
 
+/// The stage slopes and the stage state of one RK4 step, kept across the substeps of an
+/// interval: every step overwrites them whole before reading them, so they are zeroed once per
+/// interval instead of once per step (where the right-hand side is not inlined, the compiler
+/// cannot see that and would zero them every step). [`LaneSystem::rhs`] writes every element of
+/// `dx`, which holds the previous step's values on entry.
 struct Stages<const N: usize, const L: usize> {
     k1: [[f64; L]; N],
     k2: [[f64; L]; N],
