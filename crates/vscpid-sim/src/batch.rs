@@ -36,15 +36,19 @@ use vscpid_control::{PidLanes, VscpidLanes, VspidLanes};
 use vscpid_ode::{integrate_rk4_lanes, LaneSystem};
 use vscpid_plant::{PaperLanes, Plant, PlantLanes, PlantOutputs, TwoChamberLanes};
 
+mod loop_lanes;
+
 use crate::disturbance::{add_step, At, Disturbance};
 use crate::error::SimError;
-use crate::metrics::{CoreLanes, MetricNeeds};
+use crate::metrics::MetricNeeds;
 use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
 use crate::sensing::Measured;
+use crate::sensing::SensingSpec;
 use crate::simulation::LoopCore;
+use loop_lanes::LoopLanes;
 
 /// Runs per lockstep batch: 16 in a build with AVX2 (`RUSTFLAGS="-C target-cpu=x86-64-v3"` or
 /// `native` on a CPU that has it: four `f64` per vector), 8 otherwise (the portable x86-64
@@ -467,9 +471,13 @@ where
         .and_then(|v| v.try_into().ok());
     let mut lane_laws = laws.as_ref().and_then(LaneLaws::of);
     // With the laws in lane form and only the core metrics needed (a study's default, the
-    // robustness study's), the lanes' metrics are accumulated together and no record is built.
+    // robustness study's), the rest of each sample is in lane form too and no record is built.
     let core_only = lane_laws.is_some() && needs == MetricNeeds::CORE;
-    let mut core_metrics = CoreLanes::<L>::new();
+    let bounds: Vec<_> = watches.iter().map(OutcomeObserver::bound).collect();
+    let mut loops = core_only.then(|| LoopLanes::<L>::new(&config, &bounds));
+    let all_ideal = lanes
+        .iter()
+        .all(|l| matches!(l.prepared.scenario().sensing, SensingSpec::Ideal));
     let mut signals = SignalLanes::<f64, L>::zeros();
     // Each lane's measurement of the sample, between its sensing and its record (`sensed`).
     let mut measured = vec![Measured::default(); n];
@@ -485,8 +493,13 @@ where
         let mut steps_taken = 0;
         if k > 0 {
             let mut spool = [0.0; L];
-            for (i, core) in cores.iter().enumerate() {
-                spool[i] = core.held_spool_m();
+            match &loops {
+                Some(loops) => spool[..n].copy_from_slice(&loops.held_spool_m()[..n]),
+                None => {
+                    for (i, core) in cores.iter().enumerate() {
+                        spool[i] = core.held_spool_m();
+                    }
+                }
             }
             let pad = spool[0];
             spool[n..].fill(pad);
@@ -534,6 +547,10 @@ where
                 alive -= 1;
                 continue;
             }
+            if loops.is_some() && all_ideal {
+                // `LoopLanes::ideal_signals` below.
+                continue;
+            }
             let xi = core::array::from_fn(|c| x[c][i]);
             let load = (f[i], df[i]);
             if lane_laws.is_some() {
@@ -552,18 +569,15 @@ where
         if let Some(laws) = &mut lane_laws {
             // The lanes' laws together, then each lane's sample as `step_with_outputs` ends it
             // (a lane that failed above has no sensed sample).
+            if let (Some(_), true) = (&loops, all_ideal) {
+                LoopLanes::ideal_signals(&r, &truth, &mut signals);
+            }
             let out = laws.update(&signals, ts);
-            if core_only {
-                // What `complete` and the observers do with the record, without the record: a
-                // failed lane's core metrics go on meaningless and are never read.
-                for i in 0..n {
-                    if core::mem::take(&mut sensed[i]) {
-                        let (_, time_s, _) = cores[i].advance(&out.lane(i));
-                        watches[i].observe(time_s, truth[i].position_m, out.fault[i]);
-                    }
-                }
-                let position: [f64; L] = core::array::from_fn(|i| truth[i].position_m);
-                core_metrics.push(t, &position, r.position_m);
+            if let Some(loops) = &mut loops {
+                // What `complete` and the observers do with the record, without the record (a
+                // failed lane's values go on meaningless and are never read).
+                loops.complete(t, steps_taken, &r, &truth, &out);
+                sensed.fill(false);
             } else {
                 for i in 0..n {
                     if core::mem::take(&mut sensed[i]) {
@@ -586,10 +600,15 @@ where
                 None => {
                     metrics[i].finish();
                     watches[i].finish();
-                    let metrics = if core_only {
-                        core_metrics.accumulator(i, metrics_configs[i]).finish()
-                    } else {
-                        metrics[i].metrics()
+                    let (metrics, stats) = match &loops {
+                        Some(loops) => {
+                            watches[i] = loops.watch(i, bounds[i]);
+                            (
+                                loops.metrics(i, metrics_configs[i]).finish(),
+                                loops.stats(i),
+                            )
+                        }
+                        None => (metrics[i].metrics(), cores[i].stats()),
                     };
                     let p = lanes[i].prepared;
                     Ok(RunSummary {
@@ -597,7 +616,7 @@ where
                         controller: p.scenario().controllers[lanes[i].index].name(),
                         plant: p.plants().name(),
                         metrics,
-                        stats: cores[i].stats(),
+                        stats,
                     })
                 }
             };

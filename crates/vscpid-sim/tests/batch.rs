@@ -35,6 +35,11 @@ fn variant(j: usize, load_time_s: f64) -> Scenario {
         // A stiff oil column that 4 RK4 substeps at 10 kHz cannot integrate: the lane diverges.
         s.uncertainty.bulk_modulus = 400.0;
     }
+    if j == 7 {
+        // A bound inside the reference's ±0.05 m: the run leaves it (a failed outcome with the
+        // instant it first did).
+        s.plant.paper.divergence_bound_m = 0.03;
+    }
     // PIDs with an integral in play (per-lane gains): conditional integration with the measured
     // rate (controller 0), and back-calculation with a filtered derivative (controller 3).
     let ControllerSpec::Pid(pid) = &mut s.controllers[0] else {
