@@ -42,4 +42,18 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
     /// force `load_n[i]` (N): in lane `i`, the bits of `Plant::outputs` of lane `i`'s model with
     /// that input.
     fn outputs(&self, x: &[[f64; L]; N], load_n: &[f64; L], out: &mut [PlantOutputs; L]);
+
+    /// The true position, velocity and acceleration of every lane (`kinematics[0]`, `[1]`,
+    /// `[2]`): the first three fields of [`PlantLanes::outputs`], bit for bit, for a caller that
+    /// needs nothing else (a study's lockstep batch with ideal sensing). The default takes them
+    /// from `outputs`; a model whose state holds them copies them.
+    fn kinematics(&self, x: &[[f64; L]; N], load_n: &[f64; L], kinematics: &mut [[f64; L]; 3]) {
+        let mut out = [PlantOutputs::default(); L];
+        self.outputs(x, load_n, &mut out);
+        for (i, o) in out.iter().enumerate() {
+            kinematics[0][i] = o.position_m;
+            kinematics[1][i] = o.velocity_m_s;
+            kinematics[2][i] = o.acceleration_m_s2;
+        }
+    }
 }

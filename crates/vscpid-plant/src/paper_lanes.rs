@@ -23,10 +23,50 @@ use crate::paper::PaperModel;
 use crate::plant::PlantOutputs;
 use vscpid_control::Direction;
 
+/// One direction branch's constants (`PaperModel`'s `BranchConstants`, and the outputs'
+/// divisor) of every lane.
+#[derive(Clone, Copy, Debug)]
+struct BranchLanes<const L: usize> {
+    /// `A1` extending, `-A2` retracting.
+    divisor: [f64; L],
+    inverse_area: [f64; L],
+    ps_eff: [f64; L],
+    floor: [f64; L],
+    half_cdw: [f64; L],
+    root: [f64; L],
+    gamma: [f64; L],
+    gamma_area_cdw_root: [f64; L],
+    gamma_area2_k_over_m: [f64; L],
+}
+
+impl<const L: usize> BranchLanes<L> {
+    /// Branch `b` (0 extending, 1 retracting) of every lane of `models`.
+    fn of(models: &[PaperModel; L], b: usize) -> Self {
+        let br = |i: usize| &models[i].branches[b];
+        let spec = |i: usize| *models[i].params().spec();
+        Self {
+            divisor: core::array::from_fn(|i| {
+                if b == 0 {
+                    spec(i).cap_area_m2
+                } else {
+                    -spec(i).rod_side_area_m2
+                }
+            }),
+            inverse_area: core::array::from_fn(|i| br(i).inverse_area),
+            ps_eff: core::array::from_fn(|i| br(i).ps_eff),
+            floor: core::array::from_fn(|i| br(i).floor),
+            half_cdw: core::array::from_fn(|i| br(i).half_cdw),
+            root: core::array::from_fn(|i| br(i).root),
+            gamma: core::array::from_fn(|i| br(i).gamma),
+            gamma_area_cdw_root: core::array::from_fn(|i| br(i).gamma_area_cdw_root),
+            gamma_area2_k_over_m: core::array::from_fn(|i| br(i).gamma_area2_k_over_m),
+        }
+    }
+}
+
 /// `L` paper models evaluated together (see the module docs).
 #[derive(Clone, Debug)]
 pub struct PaperLanes<const L: usize> {
-    models: [PaperModel; L],
     mass: [f64; L],
     damping: [f64; L],
     stiffness: [f64; L],
@@ -43,6 +83,9 @@ pub struct PaperLanes<const L: usize> {
     valve_gain: [f64; L],
     /// `γ A² + K/M`.
     gamma_area2_k_over_m: [f64; L],
+    /// Each lane's branch constants, extending (`[0]`) and retracting (`[1]`): `hold_spool`
+    /// selects one per lane.
+    branches: [BranchLanes<L>; 2],
     // For the outputs: `ps`, `p0`, `n = A2/A1`, `n²`, `n³` (as `PaperModel` forms them).
     ps: [f64; L],
     p0: [f64; L],
@@ -56,7 +99,6 @@ impl<const L: usize> PaperLanes<L> {
     pub fn new(models: &[PaperModel; L]) -> Self {
         let spec = |i: usize| *models[i].params().spec();
         let mut lanes = Self {
-            models: *models,
             mass: core::array::from_fn(|i| spec(i).mass_kg),
             damping: core::array::from_fn(|i| spec(i).viscous_damping_n_s_per_m),
             stiffness: core::array::from_fn(|i| spec(i).stiffness_n_per_m),
@@ -70,6 +112,7 @@ impl<const L: usize> PaperLanes<L> {
             gamma: [0.0; L],
             valve_gain: [0.0; L],
             gamma_area2_k_over_m: [0.0; L],
+            branches: [BranchLanes::of(models, 0), BranchLanes::of(models, 1)],
             ps: core::array::from_fn(|i| spec(i).supply_pressure_pa),
             p0: core::array::from_fn(|i| spec(i).return_pressure_pa),
             n: core::array::from_fn(|i| models[i].area_ratio),
@@ -83,24 +126,24 @@ impl<const L: usize> PaperLanes<L> {
     }
 
     /// Holds spool command `spool_m[i]` (m) in lane `i` (zero-order hold over the next sample
-    /// interval): selects each lane's direction branch and forms its interval constants.
+    /// interval): selects each lane's direction branch (`Direction::from_spool`: retracting
+    /// when `u < 0`) and forms its interval constants, with selects.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
+        let [ext, ret] = &self.branches;
         for (i, &u) in spool_m.iter().enumerate() {
-            let model = &self.models[i];
-            let s = model.params().spec();
-            let (br, divisor) = match Direction::from_spool(u) {
-                Direction::Extension => (&model.branches[0], s.cap_area_m2),
-                Direction::Retraction => (&model.branches[1], -s.rod_side_area_m2),
-            };
+            let retract = Direction::from_spool(u) == Direction::Retraction;
+            let pick = |e: &[f64; L], r: &[f64; L]| if retract { r[i] } else { e[i] };
             self.spool[i] = u;
-            self.divisor[i] = divisor;
-            self.inverse_area[i] = br.inverse_area;
-            self.ps_eff[i] = br.ps_eff;
-            self.floor[i] = br.floor;
-            self.kc_factor[i] = br.half_cdw * u.abs() * br.root;
-            self.gamma[i] = br.gamma;
-            self.valve_gain[i] = br.gamma_area_cdw_root * u;
-            self.gamma_area2_k_over_m[i] = br.gamma_area2_k_over_m;
+            self.divisor[i] = pick(&ext.divisor, &ret.divisor);
+            self.inverse_area[i] = pick(&ext.inverse_area, &ret.inverse_area);
+            self.ps_eff[i] = pick(&ext.ps_eff, &ret.ps_eff);
+            self.floor[i] = pick(&ext.floor, &ret.floor);
+            self.kc_factor[i] =
+                pick(&ext.half_cdw, &ret.half_cdw) * u.abs() * pick(&ext.root, &ret.root);
+            self.gamma[i] = pick(&ext.gamma, &ret.gamma);
+            self.valve_gain[i] = pick(&ext.gamma_area_cdw_root, &ret.gamma_area_cdw_root) * u;
+            self.gamma_area2_k_over_m[i] =
+                pick(&ext.gamma_area2_k_over_m, &ret.gamma_area2_k_over_m);
         }
     }
 
@@ -224,6 +267,11 @@ impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
     fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         PaperLanes::outputs(self, x, load_n, out);
     }
+
+    /// The state of eq. (3) is `(x1, x2, x3)`: position, velocity, acceleration.
+    fn kinematics(&self, x: &[[f64; L]; 3], _load_n: &[f64; L], kinematics: &mut [[f64; L]; 3]) {
+        *kinematics = *x;
+    }
 }
 
 #[cfg(test)]
@@ -322,6 +370,8 @@ pub(crate) mod tests {
             lanes.derivatives(&x, &load, (!steady).then_some(&rate), &mut dx);
             let mut outs = [PlantOutputs::default(); L];
             lanes.outputs(&x, &load, &mut outs);
+            let mut kin = [[0.0; L]; 3];
+            PlantLanes::kinematics(&lanes, &x, &load, &mut kin);
             for i in 0..L {
                 let input = PlantInput {
                     spool_command_m: spool[i],
@@ -332,6 +382,11 @@ pub(crate) mod tests {
                 models[i].derivatives(0.0, &[x[0][i], x[1][i], x[2][i]], &input, &mut want);
                 let o = models[i].outputs(&[x[0][i], x[1][i], x[2][i]], &input);
                 assert_same_outputs(&outs[i], &o, case, i);
+                let (kin_got, kin_want) = (
+                    kin.map(|row| row[i].to_bits()),
+                    [o.position_m, o.velocity_m_s, o.acceleration_m_s2].map(f64::to_bits),
+                );
+                assert_eq!(kin_got, kin_want, "case {case} lane {i}: kinematics");
                 for c in 0..3 {
                     let got = dx[c][i];
                     assert!(
