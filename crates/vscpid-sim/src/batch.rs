@@ -485,6 +485,10 @@ where
     let mut errors: Vec<Option<SimError>> = vec![None; n];
     let mut marks = [None; L];
     let mut truth = [PlantOutputs::default(); L];
+    // Position, velocity, acceleration of every lane: all the lane-form tail reads of the
+    // outputs with ideal sensing (`PlantLanes::kinematics`, the outputs' bits).
+    let mut kinematics = [[0.0; L]; 3];
+    let kinematics_only = core_only && all_ideal;
     let ts = config.sample_period_s();
     let substeps = config.substeps;
     let mut alive = n;
@@ -532,7 +536,14 @@ where
         let mut f = [0.0; L];
         let mut df = [0.0; L];
         sys.load.eval(At::new(t, f64::INFINITY), &mut f, &mut df);
-        sys.plants.outputs(&x, &f, &mut truth);
+        if kinematics_only {
+            sys.plants.kinematics(&x, &f, &mut kinematics);
+        } else {
+            sys.plants.outputs(&x, &f, &mut truth);
+            for (i, o) in truth.iter().enumerate() {
+                kinematics[0][i] = o.position_m;
+            }
+        }
         for i in 0..n {
             if errors[i].is_some() {
                 continue;
@@ -547,7 +558,7 @@ where
                 alive -= 1;
                 continue;
             }
-            if loops.is_some() && all_ideal {
+            if kinematics_only {
                 // `LoopLanes::ideal_signals` below.
                 continue;
             }
@@ -569,14 +580,14 @@ where
         if let Some(laws) = &mut lane_laws {
             // The lanes' laws together, then each lane's sample as `step_with_outputs` ends it
             // (a lane that failed above has no sensed sample).
-            if let (Some(_), true) = (&loops, all_ideal) {
-                LoopLanes::ideal_signals(&r, &truth, &mut signals);
+            if kinematics_only {
+                LoopLanes::ideal_signals(&r, &kinematics, &mut signals);
             }
             let out = laws.update(&signals, ts);
             if let Some(loops) = &mut loops {
                 // What `complete` and the observers do with the record, without the record (a
                 // failed lane's values go on meaningless and are never read).
-                loops.complete(t, steps_taken, &r, &truth, &out);
+                loops.complete(t, steps_taken, &r, &kinematics[0], &out);
                 sensed.fill(false);
             } else {
                 for i in 0..n {

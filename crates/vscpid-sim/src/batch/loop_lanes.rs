@@ -13,7 +13,6 @@
 
 use vscpid_control::lanes::{OutputLanes, SignalLanes};
 use vscpid_control::Fault;
-use vscpid_plant::PlantOutputs;
 
 use crate::metrics::{CoreLanes, MetricsAccumulator, MetricsConfig};
 use crate::outcome::{OutcomeObserver, PositionBound};
@@ -67,34 +66,33 @@ impl<const L: usize> LoopLanes<L> {
     }
 
     /// The signals of ideal sensing in every lane: the reference and each lane's true position,
-    /// velocity and acceleration.
+    /// velocity and acceleration (`kinematics`, see `PlantLanes::kinematics`).
     #[inline]
     pub(super) fn ideal_signals(
         reference: &ReferenceSample,
-        truth: &[PlantOutputs; L],
+        kinematics: &[[f64; L]; 3],
         signals: &mut SignalLanes<f64, L>,
     ) {
         signals.reference_position = [reference.position_m; L];
         signals.reference_velocity = [reference.velocity_m_s; L];
         signals.reference_acceleration = [reference.acceleration_m_s2; L];
         signals.reference_jerk = [reference.jerk_m_s3; L];
-        for (i, o) in truth.iter().enumerate() {
-            signals.position[i] = o.position_m;
-            signals.velocity[i] = o.velocity_m_s;
-            signals.acceleration[i] = o.acceleration_m_s2;
-        }
+        let [position, velocity, acceleration] = kinematics;
+        signals.position = *position;
+        signals.velocity = *velocity;
+        signals.acceleration = *acceleration;
     }
 
     /// The rest of sample `t` once the laws gave `out`: counters and held spool commands
     /// (`LoopCore::advance`), outcome (`OutcomeObserver::observe`) and core metrics of every
-    /// lane; `rk4_steps` were taken since the previous sample.
+    /// lane at true positions `position` (m); `rk4_steps` were taken since the previous sample.
     #[inline]
     pub(super) fn complete(
         &mut self,
         t: f64,
         rk4_steps: u64,
         reference: &ReferenceSample,
-        truth: &[PlantOutputs; L],
+        position: &[f64; L],
         out: &OutputLanes<f64, L>,
     ) {
         self.rk4_steps += rk4_steps;
@@ -107,7 +105,6 @@ impl<const L: usize> LoopLanes<L> {
             self.max_abs_spool_command_m[i] = self.max_abs_spool_command_m[i].max(spool.abs());
             self.held_spool_m[i] = spool;
         }
-        let position: [f64; L] = core::array::from_fn(|i| truth[i].position_m);
         for (i, p) in position.iter().enumerate() {
             let y = p.abs();
             let peak = self.peak_abs_position_m[i].max(y);
@@ -120,7 +117,7 @@ impl<const L: usize> LoopLanes<L> {
             let fault = out.fault[i] != Fault::None;
             self.first_fault_s[i] = if first.is_nan() & fault { t } else { first };
         }
-        self.metrics.push(t, &position, reference.position_m);
+        self.metrics.push(t, position, reference.position_m);
     }
 
     /// Lane `lane`'s counters, as `LoopCore::stats` gives them.
@@ -158,6 +155,7 @@ mod tests {
     use crate::observer::{MetricsObserver, Observer, SampleRecord};
     use crate::scenario::PlantModelKind;
     use vscpid_control::{ControlOutput, OutputUnit};
+    use vscpid_plant::PlantOutputs;
 
     /// Every lane's counters, outcome watch and core metrics against the scalar observers fed
     /// the same samples, and against counts by hand: faults, saturation, NaN and out-of-bound
@@ -214,7 +212,8 @@ mod tests {
                     out.fault[i] = Fault::NonFiniteInput;
                 }
             }
-            lanes.complete(t, if k > 0 { 2 } else { 0 }, &reference, &truth, &out);
+            let position = truth.map(|o| o.position_m);
+            lanes.complete(t, if k > 0 { 2 } else { 0 }, &reference, &position, &out);
             for i in 0..L {
                 let record = SampleRecord {
                     step: k,
