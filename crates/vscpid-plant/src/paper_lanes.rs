@@ -130,21 +130,29 @@ impl<const L: usize> PaperLanes<L> {
     /// when `u < 0`) and forms its interval constants, with selects.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         let [ext, ret] = &self.branches;
-        for (i, &u) in spool_m.iter().enumerate() {
-            let retract = Direction::from_spool(u) == Direction::Retraction;
-            let pick = |e: &[f64; L], r: &[f64; L]| if retract { r[i] } else { e[i] };
-            self.spool[i] = u;
-            self.divisor[i] = pick(&ext.divisor, &ret.divisor);
-            self.inverse_area[i] = pick(&ext.inverse_area, &ret.inverse_area);
-            self.ps_eff[i] = pick(&ext.ps_eff, &ret.ps_eff);
-            self.floor[i] = pick(&ext.floor, &ret.floor);
-            self.kc_factor[i] =
-                pick(&ext.half_cdw, &ret.half_cdw) * u.abs() * pick(&ext.root, &ret.root);
-            self.gamma[i] = pick(&ext.gamma, &ret.gamma);
-            self.valve_gain[i] = pick(&ext.gamma_area_cdw_root, &ret.gamma_area_cdw_root) * u;
-            self.gamma_area2_k_over_m[i] =
-                pick(&ext.gamma_area2_k_over_m, &ret.gamma_area2_k_over_m);
-        }
+        // All ones where the lane retracts: `pick` is then a bitwise blend, which the compiler
+        // vectorises (as `if retract { r } else { e }` it selected addresses or inserted
+        // elements one by one: up to 60 instructions per lane, 7-11 % of a paper study's time).
+        let retract: [u64; L] = core::array::from_fn(|i| {
+            u64::from(Direction::from_spool(spool_m[i]) == Direction::Retraction).wrapping_neg()
+        });
+        let pick = |e: &[f64; L], r: &[f64; L]| -> [f64; L] {
+            core::array::from_fn(|i| {
+                f64::from_bits((r[i].to_bits() & retract[i]) | (e[i].to_bits() & !retract[i]))
+            })
+        };
+        self.spool = *spool_m;
+        self.divisor = pick(&ext.divisor, &ret.divisor);
+        self.inverse_area = pick(&ext.inverse_area, &ret.inverse_area);
+        self.ps_eff = pick(&ext.ps_eff, &ret.ps_eff);
+        self.floor = pick(&ext.floor, &ret.floor);
+        let half_cdw = pick(&ext.half_cdw, &ret.half_cdw);
+        let root = pick(&ext.root, &ret.root);
+        self.kc_factor = core::array::from_fn(|i| half_cdw[i] * spool_m[i].abs() * root[i]);
+        self.gamma = pick(&ext.gamma, &ret.gamma);
+        let gain = pick(&ext.gamma_area_cdw_root, &ret.gamma_area_cdw_root);
+        self.valve_gain = core::array::from_fn(|i| gain[i] * spool_m[i]);
+        self.gamma_area2_k_over_m = pick(&ext.gamma_area2_k_over_m, &ret.gamma_area2_k_over_m);
     }
 
     /// `dx = f(x)` of every lane under the held spool commands, with load force `load_n[i]` (N)
