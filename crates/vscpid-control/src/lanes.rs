@@ -11,6 +11,10 @@
 //! [`PidLanes`](crate::PidLanes), which holds every lane's state; their tests compare every lane
 //! with the scalar law over random and hostile signals (for the PID, over sequences of updates).
 //!
+//! The helpers here are `#[inline(always)]`: as plain `#[inline]` the compiler kept several of
+//! them (`map2`, `faults`, the switching) as calls in a batch's law update, each a pass over the
+//! lanes through memory (stop 21, `bench/callgrind.py`).
+//!
 //! On a microcontroller there is one loop: use the scalar laws. Their branches are cheaper there
 //! than selects: the same selects in the scalar laws cost the Cortex-M4 1.5–5 % more
 //! instructions per update (`docs/performance.md`, "Where a batch's time goes, in
@@ -54,7 +58,7 @@ impl<T: Real, const L: usize> SignalLanes<T, L> {
     }
 
     /// Writes lane `lane`. Panics if `lane >= L`.
-    #[inline]
+    #[inline(always)]
     pub fn set(&mut self, lane: usize, s: &TrackingSignals<T>) {
         self.reference_position[lane] = s.reference_position;
         self.reference_velocity[lane] = s.reference_velocity;
@@ -81,11 +85,11 @@ impl<T: Real, const L: usize> SignalLanes<T, L> {
     /// Per lane, [`TrackingSignals::is_finite`]: `x - x` is `+0` for a finite `x` and NaN for
     /// `±inf` and NaN, so the sum of the seven is `0` exactly when every field is finite
     /// (arithmetic the compiler vectorises across the lanes, where seven tests would not).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn finite(&self) -> [bool; L] {
         #[allow(clippy::eq_op)] // `x - x` on purpose: +0 when finite, NaN otherwise
         let z = |a: &[T; L], i: usize| a[i] - a[i];
-        core::array::from_fn(|i| {
+        each_with(false, |i| {
             let sum = z(&self.reference_position, i)
                 + z(&self.reference_velocity, i)
                 + z(&self.reference_acceleration, i)
@@ -121,7 +125,7 @@ pub struct OutputLanes<T, const L: usize> {
 
 impl<T: Real, const L: usize> OutputLanes<T, L> {
     /// Lane `lane` as the scalar law returns it. Panics if `lane >= L`.
-    #[inline]
+    #[inline(always)]
     pub fn lane(&self, lane: usize) -> ControlOutput<T> {
         ControlOutput {
             u: self.u[lane],
@@ -136,7 +140,7 @@ impl<T: Real, const L: usize> OutputLanes<T, L> {
     }
 
     /// Lanes where `fault` is not [`Fault::None`] become [`ControlOutput::safe`] with that fault.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn apply_faults(&mut self) {
         for i in 0..L {
             if self.fault[i] != Fault::None {
@@ -154,11 +158,11 @@ impl<T: Real, const L: usize> OutputLanes<T, L> {
 }
 
 /// The fault of each lane as the scalar laws test it: a non-finite signal first, then `dt`.
-#[inline]
+#[inline(always)]
 pub(crate) fn faults<T: Real, const L: usize>(s: &SignalLanes<T, L>, dt: T) -> [Fault; L] {
     let finite = s.finite();
     let dt_ok = crate::num::dt_ok(dt);
-    core::array::from_fn(|i| {
+    each_with(Fault::None, |i| {
         if !finite[i] {
             Fault::NonFiniteInput
         } else if !dt_ok {
@@ -169,20 +173,38 @@ pub(crate) fn faults<T: Real, const L: usize>(s: &SignalLanes<T, L>, dt: T) -> [
     })
 }
 
+/// `[f(0), …, f(L − 1)]` (`core::array::from_fn`) as a loop over an array filled with `init`:
+/// the compiler inlines and vectorises it, where it kept `from_fn`'s inner closure a call in a
+/// batch's law update (stop 21, `bench/callgrind.py`).
+#[inline(always)]
+pub(crate) fn each_with<T: Copy, const L: usize>(init: T, mut f: impl FnMut(usize) -> T) -> [T; L] {
+    let mut out = [init; L];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = f(i);
+    }
+    out
+}
+
+/// [`each_with`] from zeros.
+#[inline(always)]
+pub(crate) fn each<T: Real, const L: usize>(f: impl FnMut(usize) -> T) -> [T; L] {
+    each_with(T::ZERO, f)
+}
+
 /// `a op b` lane by lane.
-#[inline]
+#[inline(always)]
 pub(crate) fn map2<T: Real, const L: usize>(
     a: &[T; L],
     b: &[T; L],
     f: impl Fn(T, T) -> T,
 ) -> [T; L] {
-    core::array::from_fn(|i| f(a[i], b[i]))
+    each(|i| f(a[i], b[i]))
 }
 
 /// `crate::num::sat` as selects: NaN → 0, then `[-BIG, BIG]` (the same value for every `x`).
 /// Calling `num::sat` here instead keeps its branches: a paper study's batches then took 6.7 %
 /// more instructions and 53 % more mispredicted branches (stop 20, `bench/callgrind.py`).
-#[inline]
+#[inline(always)]
 pub(crate) fn sat<T: Real>(x: T) -> T {
     let b = big::<T>();
     #[allow(clippy::eq_op)] // `x == x` is false for NaN only
@@ -196,25 +218,25 @@ pub(crate) fn sat<T: Real>(x: T) -> T {
 }
 
 /// `sat(a * b)` (`crate::num::mul`).
-#[inline]
+#[inline(always)]
 pub(crate) fn mul<T: Real>(a: T, b: T) -> T {
     sat(a * b)
 }
 
 /// `sat(a + b)` (`crate::num::add`).
-#[inline]
+#[inline(always)]
 pub(crate) fn add<T: Real>(a: T, b: T) -> T {
     sat(a + b)
 }
 
 /// `sat(a - b)` (`crate::num::sub`).
-#[inline]
+#[inline(always)]
 pub(crate) fn sub<T: Real>(a: T, b: T) -> T {
     sat(a - b)
 }
 
 /// The saturated errors `e1, e2, e3` of eq. (4) (`crate::num::errors`) of every lane.
-#[inline]
+#[inline(always)]
 pub(crate) fn errors<T: Real, const L: usize>(s: &SignalLanes<T, L>) -> ([T; L], [T; L], [T; L]) {
     (
         map2(&s.position, &s.reference_position, sub),
@@ -224,7 +246,7 @@ pub(crate) fn errors<T: Real, const L: usize>(s: &SignalLanes<T, L>) -> ([T; L],
 }
 
 /// [`Real::sign`] as selects: +1, -1, 0 at ±0 and NaN.
-#[inline]
+#[inline(always)]
 pub(crate) fn sign<T: Real>(x: T) -> T {
     let p = if x > T::ZERO { T::ONE } else { T::ZERO };
     if x < T::ZERO {
@@ -277,7 +299,7 @@ impl<T: Real, const L: usize> SwitchingLanes<T, L> {
     }
 
     /// [`Switching::eval`] of every lane.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn eval(&self, s: &[T; L]) -> [T; L] {
         let one = T::ONE;
         // `Switching::eval`'s tail: the guard against an unvalidated width, then `max`, `min`.
@@ -293,8 +315,8 @@ impl<T: Real, const L: usize> SwitchingLanes<T, L> {
         };
         let v: [T; L] = match self {
             // The non-finite branch of `eval` is `sign` too, and `tail` keeps ±1 and 0.
-            Self::Sign => return core::array::from_fn(|i| sign(s[i])),
-            Self::Saturation(w) => core::array::from_fn(|i| {
+            Self::Sign => return each(|i| sign(s[i])),
+            Self::Saturation(w) => each(|i| {
                 let x = s[i] / w[i];
                 let x = if x > -one { x } else { -one };
                 if x < one {
@@ -303,8 +325,8 @@ impl<T: Real, const L: usize> SwitchingLanes<T, L> {
                     one
                 }
             }),
-            Self::Tanh(w) => core::array::from_fn(|i| (s[i] / w[i]).tanh()),
-            Self::Smooth(d) => core::array::from_fn(|i| {
+            Self::Tanh(w) => each(|i| (s[i] / w[i]).tanh()),
+            Self::Smooth(d) => each(|i| {
                 let a = s[i].abs();
                 let v = sign(s[i]) / (one + d[i] / a);
                 if a == T::ZERO {
@@ -314,7 +336,7 @@ impl<T: Real, const L: usize> SwitchingLanes<T, L> {
                 }
             }),
         };
-        core::array::from_fn(|i| {
+        each(|i| {
             if s[i].is_finite() {
                 tail(v[i])
             } else {
@@ -333,9 +355,9 @@ pub(crate) struct LimitLanes<T, const L: usize> {
 
 impl<T: Real, const L: usize> LimitLanes<T, L> {
     /// [`crate::OutputLimits::clamp`] and [`crate::OutputLimits::is_saturating`] of every lane.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn clamp(&self, v: &[T; L]) -> ([T; L], [bool; L]) {
-        let u = core::array::from_fn(|i| {
+        let u = each(|i| {
             let (lo, hi, v) = (self.min[i], self.max[i], v[i]);
             // `clamp(0)` for NaN: 0 within the limits, else the nearer limit.
             let zero = if T::ZERO > hi { hi } else { T::ZERO };
@@ -348,7 +370,7 @@ impl<T: Real, const L: usize> LimitLanes<T, L> {
                 x
             }
         });
-        let saturated = core::array::from_fn(|i| (v[i] > self.max[i]) | (v[i] < self.min[i]));
+        let saturated = each_with(false, |i| (v[i] > self.max[i]) | (v[i] < self.min[i]));
         (u, saturated)
     }
 }

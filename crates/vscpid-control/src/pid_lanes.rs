@@ -114,6 +114,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
     /// Every lane's [`Pid::update`](crate::ControlLaw::update): `u = -(Kp*e1 + Ki*∫e1 + Kd*e1')`,
     /// clamped; a lane with a non-finite signal (or every lane, for a bad `dt`) gets
     /// [`ControlOutput::safe`](crate::ControlOutput::safe) and keeps its state.
+    #[inline]
     pub fn update(&mut self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let fault = faults(signals, dt);
         if crate::num::dt_ok(dt) && self.factors_dt != dt {
@@ -130,7 +131,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
         let zero = T::ZERO;
         let derivative: [T; L] = match self.derivative {
             DerivativeLanes::MeasuredRate => e2,
-            DerivativeLanes::Filtered => core::array::from_fn(|i| {
+            DerivativeLanes::Filtered => lanes::each(|i| {
                 let d = lanes::add(
                     lanes::mul(self.beta[i], self.last_derivative[i]),
                     lanes::mul(self.gain[i], lanes::sub(e1[i], self.last_e1[i])),
@@ -141,7 +142,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
                     zero
                 }
             }),
-            DerivativeLanes::FilteredTustin(tau) => core::array::from_fn(|i| {
+            DerivativeLanes::FilteredTustin(tau) => lanes::each(|i| {
                 let half = T::from_f64(0.5);
                 let r = lanes::sat(dt / tau[i] * half);
                 let a = (T::ONE - r) / (T::ONE + r);
@@ -157,21 +158,21 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
                 }
             }),
         };
-        let pd_term: [T; L] = core::array::from_fn(|i| {
+        let pd_term: [T; L] = lanes::each(|i| {
             -lanes::add(
                 lanes::mul(self.kp[i], e1[i]),
                 lanes::mul(self.kd[i], derivative[i]),
             )
         });
         // Backward-Euler integration step (paper sign): ΔI = -Ki*e1*dt.
-        let step: [T; L] = core::array::from_fn(|i| -lanes::mul(lanes::mul(self.ki[i], e1[i]), dt));
+        let step: [T; L] = lanes::each(|i| -lanes::mul(lanes::mul(self.ki[i], e1[i]), dt));
         let candidate = map2(&self.integral, &step, lanes::add);
         let (integral_term, next_integral) = match self.anti_windup {
             AntiWindupLanes::None => (candidate, candidate),
             AntiWindupLanes::Conditional => {
                 let v = map2(&pd_term, &candidate, lanes::add);
                 let (lo, hi) = (&self.limits.min, &self.limits.max);
-                let i: [T; L] = core::array::from_fn(|i| {
+                let i: [T; L] = lanes::each(|i| {
                     let up = self.integral[i].max(lanes::sub(hi[i], pd_term[i]));
                     let down = self.integral[i].min(lanes::sub(lo[i], pd_term[i]));
                     let x = if (step[i] < zero) & (v[i] < lo[i]) {
@@ -190,7 +191,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
             AntiWindupLanes::BackCalculation => {
                 let v = map2(&pd_term, &candidate, lanes::add);
                 let (u, _) = self.limits.clamp(&v);
-                let next = core::array::from_fn(|i| {
+                let next = lanes::each(|i| {
                     lanes::add(
                         candidate[i],
                         lanes::mul(self.tracking[i], lanes::sub(u[i], v[i])),

@@ -79,9 +79,9 @@ impl<T: Real, const L: usize> VsLanes<T, L> {
     }
 
     /// The sliding surface of eq. (5) ([`crate::sliding_surface`]) of every lane.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn surface(&self, e1: &[T; L], e2: &[T; L], e3: &[T; L]) -> [T; L] {
-        core::array::from_fn(|i| {
+        lanes::each(|i| {
             lanes::add(
                 lanes::add(
                     lanes::mul(self.lambda1[i], e1[i]),

@@ -105,16 +105,16 @@ impl<T: Real, const L: usize> VscpidLanes<T, L> {
     }
 
     /// Eq. (8) in every lane: [`Vscpid::update`] lane by lane.
+    #[inline]
     pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let g = &self.lanes;
         let fault = faults(signals, dt);
         let (e1, e2, e3) = lanes::errors(signals);
         let s = g.surface(&e1, &e2, &e3);
-        let pd_term: [T; L] = core::array::from_fn(|i| {
-            -lanes::add(lanes::mul(g.kp[i], e1[i]), lanes::mul(g.kd[i], e2[i]))
-        });
+        let pd_term: [T; L] =
+            lanes::each(|i| -lanes::add(lanes::mul(g.kp[i], e1[i]), lanes::mul(g.kd[i], e2[i])));
         let sw = g.switching.eval(&s);
-        let switching_term: [T; L] = core::array::from_fn(|i| -lanes::mul(g.h[i], sw[i]));
+        let switching_term: [T; L] = lanes::each(|i| -lanes::mul(g.h[i], sw[i]));
         let v = map2(&pd_term, &switching_term, lanes::add);
         let (u, saturated) = g.limits.clamp(&v);
         let mut out = OutputLanes {

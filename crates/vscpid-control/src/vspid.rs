@@ -99,13 +99,14 @@ impl<T: Real, const L: usize> VspidLanes<T, L> {
     }
 
     /// Eq. (26) in every lane: [`Vspid::update`] lane by lane.
+    #[inline]
     pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let g = &self.lanes;
         let fault = faults(signals, dt);
         let (e1, e2, e3) = lanes::errors(signals);
         let s = g.surface(&e1, &e2, &e3);
         let sw = g.switching.eval(&s);
-        let switching_term: [T; L] = core::array::from_fn(|i| {
+        let switching_term: [T; L] = lanes::each(|i| {
             let magnitude = lanes::add(
                 g.h[i],
                 lanes::add(

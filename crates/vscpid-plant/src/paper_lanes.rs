@@ -23,6 +23,19 @@ use crate::paper::PaperModel;
 use crate::plant::PlantOutputs;
 use vscpid_control::Direction;
 
+/// `r[i]` where `mask[i]` is all ones, `e[i]` where it is zero: a select as a bitwise blend, which
+/// the compiler vectorises (`if c { r[i] } else { e[i] }` it compiled to address selects or
+/// element inserts one lane at a time, ~60 instructions per lane in `hold_spool`: 7-11 % of a
+/// paper study's time, stop 21).
+#[inline(always)]
+fn blend<const L: usize>(mask: &[u64; L], e: &[f64; L], r: &[f64; L]) -> [f64; L] {
+    let mut out = [0.0; L];
+    for (o, ((m, e), r)) in out.iter_mut().zip(mask.iter().zip(e).zip(r)) {
+        *o = f64::from_bits((r.to_bits() & m) | (e.to_bits() & !m));
+    }
+    out
+}
+
 /// One direction branch's constants (`PaperModel`'s `BranchConstants`, and the outputs'
 /// divisor) of every lane.
 #[derive(Clone, Copy, Debug)]
@@ -130,17 +143,10 @@ impl<const L: usize> PaperLanes<L> {
     /// when `u < 0`) and forms its interval constants, with selects.
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         let [ext, ret] = &self.branches;
-        // All ones where the lane retracts: `pick` is then a bitwise blend, which the compiler
-        // vectorises (as `if retract { r } else { e }` it selected addresses or inserted
-        // elements one by one: up to 60 instructions per lane, 7-11 % of a paper study's time).
         let retract: [u64; L] = core::array::from_fn(|i| {
             u64::from(Direction::from_spool(spool_m[i]) == Direction::Retraction).wrapping_neg()
         });
-        let pick = |e: &[f64; L], r: &[f64; L]| -> [f64; L] {
-            core::array::from_fn(|i| {
-                f64::from_bits((r[i].to_bits() & retract[i]) | (e[i].to_bits() & !retract[i]))
-            })
-        };
+        let pick = |e: &[f64; L], r: &[f64; L]| blend(&retract, e, r);
         self.spool = *spool_m;
         self.divisor = pick(&ext.divisor, &ret.divisor);
         self.inverse_area = pick(&ext.inverse_area, &ret.inverse_area);
