@@ -419,7 +419,13 @@ impl<const L: usize> TwoChamberLanes<L> {
             st[i] = r * r;
             z[i] = v[i] / self.eps[i];
         }
-        core::array::from_fn(|i| self.friction(i, v[i], st[i], z[i]))
+        // A plain loop: as `core::array::from_fn` the compiler kept its closure a call per lane
+        // (11 % of the robustness study's instructions, stop 21).
+        let mut f = [0.0; L];
+        for (i, f) in f.iter_mut().enumerate() {
+            *f = self.friction(i, v[i], st[i], z[i]);
+        }
+        f
     }
 
     /// `TwoChamberModel::chamber_pressure_pa` of lane `i` at oil state `s`, its branches as
