@@ -1,7 +1,8 @@
 //! The plant side of a lockstep batch alone: [`PlantSide`].
 //!
 //! A batched study run (`vscpid_sim::batch`) costs its plant side (holding each lane's spool
-//! command, the lanes' RK4 integration, the outputs at each sample) plus its per-sample part
+//! command, the lanes' RK4 integration, the kinematics at each sample: what a batch with ideal
+//! sensing and the core metrics reads of the outputs) plus its per-sample part
 //! (sensing, the control law, counters, metrics, outcome). To know how much of a batch each
 //! part takes, and so what a faster per-sample part could at best give, [`PlantSide`] replays
 //! the plant side of real runs with nothing else: it records the spool commands of `L` runs
@@ -18,9 +19,7 @@
 use std::hint::black_box;
 
 use vscpid_ode::{integrate_rk4_lanes, OdeError};
-use vscpid_plant::{
-    PaperLanes, PaperModel, Plant, PlantLanes, PlantOutputs, TwoChamberLanes, TwoChamberModel,
-};
+use vscpid_plant::{PaperLanes, PaperModel, Plant, PlantLanes, TwoChamberLanes, TwoChamberModel};
 use vscpid_sim::batch::LANES;
 use vscpid_sim::scenario::ScenarioPlants;
 use vscpid_sim::{MetricNeeds, PreparedScenario, Recorder};
@@ -105,11 +104,11 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
         // The replay must retrace the runs (it would not under a load between samples, which
         // the records cannot show): checked once here, bit for bit.
         let mut first_difference = None;
-        side.replay(|k, out| {
-            for (i, o) in out.iter().enumerate() {
+        side.replay(|k, kinematics| {
+            for (i, &got) in kinematics[0].iter().enumerate() {
                 let want = positions[k][i];
-                if first_difference.is_none() && o.position_m.to_bits() != want.to_bits() {
-                    first_difference = Some((k, i, o.position_m, want));
+                if first_difference.is_none() && got.to_bits() != want.to_bits() {
+                    first_difference = Some((k, i, got, want));
                 }
             }
         })
@@ -131,18 +130,19 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
 
     /// Replays the plant side: from the initial states, at every sample interval holds the
     /// recorded commands, integrates the lanes in lockstep with the runs' RK4 substeps and
-    /// evaluates the outputs at the new sample, as a batch does. Calls `at_sample(k, outputs)`
-    /// at every sample `k ≥ 1`.
+    /// evaluates the kinematics (`PlantLanes::kinematics`: position, velocity, acceleration) at
+    /// the new sample, as a batch with ideal sensing and the core metrics does. Calls
+    /// `at_sample(k, kinematics)` at every sample `k ≥ 1`.
     ///
     /// # Errors
     /// As [`integrate_rk4_lanes`] (a bad interval or substep count).
     pub fn replay(
         &mut self,
-        mut at_sample: impl FnMut(usize, &[PlantOutputs; L]),
+        mut at_sample: impl FnMut(usize, &[[f64; L]; 3]),
     ) -> Result<[[f64; L]; N], OdeError> {
         let mut x = self.x0;
         let mut failed = [None; L];
-        let mut out = [PlantOutputs::default(); L];
+        let mut out = [[0.0; L]; 3];
         let ts = self.sample_period_s;
         let lanes = &mut self.lanes;
         for k in 1..self.commands.len() {
@@ -153,13 +153,13 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
             };
             let (t0, t1) = ((k - 1) as f64 * ts, k as f64 * ts);
             integrate_rk4_lanes(&sys, t0, t1, self.substeps, &mut x, &mut failed)?;
-            lanes.outputs(&x, &[0.0; L], &mut out);
+            lanes.kinematics(&x, &[0.0; L], &mut out);
             at_sample(k, &out);
         }
         Ok(x)
     }
 
-    /// [`PlantSide::replay`] for timing: the outputs are kept from being optimised away, and
+    /// [`PlantSide::replay`] for timing: the kinematics are kept from being optimised away, and
     /// nothing else is done with them.
     ///
     /// # Errors

@@ -20,9 +20,9 @@ fn check<B: PlantLanes<N, L>, const N: usize>(
         let mut side = PlantSide::<B, N, L>::record(&runs, plant).unwrap();
         let recorded = side.recorded_positions().to_vec();
         let mut replayed = 0;
-        side.replay(|k, out| {
+        side.replay(|k, kinematics| {
             for i in 0..L {
-                let (got, want) = (out[i].position_m, recorded[k][i]);
+                let (got, want) = (kinematics[0][i], recorded[k][i]);
                 assert_eq!(
                     got.to_bits(),
                     want.to_bits(),

@@ -9,14 +9,21 @@
 //! loops that the compiler vectorises and whose independent lanes overlap in the out-of-order
 //! core. Per lane, with selects: the direction branch (chosen per sample interval), the pressure
 //! floor, the load ramp (a load constant over a sample interval in every lane is evaluated once
-//! for it); per-lane divergence marks a lane failed while the others go on. The
-//! per-sample part (reference, sensing, controller, counters, metrics, outcome) is the scalar
-//! loop's own code ([`crate::Simulation`]'s), lane by lane; the reference is evaluated once per
-//! instant for the whole batch. When every lane runs VSCPID, or every lane VSPID, or every lane
-//! a PID (as a study batches its runs, one controller at a time), the lanes' laws update together
-//! in their lane form ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`],
-//! [`vscpid_control::PidLanes`]: each lane the scalar law's bits, with the branches as selects)
-//! between each lane's sensing and the rest of its sample.
+//! for it); per-lane divergence marks a lane failed while the others go on. The reference is
+//! evaluated once per instant for the whole batch. The rest of each sample comes in three
+//! forms, from the most general to the fastest:
+//! * lane by lane, the scalar loop's own code ([`crate::Simulation`]'s: sensing, controller,
+//!   counters, record, metrics, outcome);
+//! * when every lane runs VSCPID, or every lane VSPID, or every lane a PID (as a study batches
+//!   its runs, one controller at a time), the lanes' laws update together in their lane form
+//!   ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`],
+//!   [`vscpid_control::PidLanes`]: each lane the scalar law's bits, with the branches as
+//!   selects) between each lane's sensing and the rest of its sample;
+//! * when, besides, the study reads only the core metrics (its default; the robustness study),
+//!   the counters, outcome watch and metrics of every lane are updated together too
+//!   (`loop_lanes::LoopLanes`) and no record is built; with ideal sensing in every lane the laws'
+//!   signals come from the lanes' kinematics ([`vscpid_plant::PlantLanes::kinematics`]) without
+//!   a per-lane step at all.
 //!
 //! **Same bits.** Every lane gives exactly the result of [`PreparedScenario::run`] for that
 //! scenario and controller (metrics, counters, failure time and message): the integration

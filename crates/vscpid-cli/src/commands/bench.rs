@@ -300,8 +300,10 @@ fn batched_table(repeats: usize) -> Result<String> {
         "Study throughput: `paper-dynamic`, 1 s simulated, its {} controllers × {LANES} plants \
          (mass, bulk modulus varied), core metrics and outcome, one thread; {}. Batched: \
          {LANES} runs in lockstep (`vscpid_sim::batch`). Plant side alone: the same batches' \
-         spool hold, RK4 lanes and outputs, replayed from the recorded runs (the same states, \
-         no sensing, law, metrics, load); per-sample part: batched minus plant side. Divider \
+         spool hold, RK4 lanes and kinematics (what the batch reads of the outputs), replayed \
+         from the recorded runs (the same states, no sensing, law, metrics, load); per-sample \
+         part: batched minus plant side (negative when the replay, compiled apart, is slower \
+         than the batch's own plant side: the per-sample part is then too small to see). Divider \
          floor: the right-hand sides' divisions and square roots at {:.2} ns and {:.2} ns per \
          lane ({DIVIDER_LANES} independent lanes).\n\n",
         builtin("paper-dynamic")?.controllers.len(),
