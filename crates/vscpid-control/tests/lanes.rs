@@ -14,7 +14,7 @@ use vscpid_control::{
 const L: usize = 8;
 
 /// A signal value: ordinary, signed zeros, huge, tiny, or non-finite.
-fn value() -> impl Strategy<Value = f64> {
+fn value() -> impl Strategy<Value = f64> + Clone {
     prop_oneof![
         8 => -1.0..1.0f64,
         2 => -1e4..1e4f64,
@@ -75,8 +75,11 @@ fn switching() -> impl Strategy<Value = [Switching<f64>; L]> {
     ]
 }
 
-fn signals() -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
-    prop::array::uniform8(prop::array::uniform7(value())).prop_map(|lanes| {
+/// The signals of every lane, each field drawn from `value`.
+fn signals_of(
+    value: impl Strategy<Value = f64> + Clone,
+) -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
+    prop::array::uniform8(prop::array::uniform7(value)).prop_map(|lanes| {
         lanes.map(|v| TrackingSignals {
             reference_position: v[0],
             reference_velocity: v[1],
@@ -87,6 +90,10 @@ fn signals() -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
             acceleration: v[6],
         })
     })
+}
+
+fn signals() -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
+    signals_of(value())
 }
 
 fn dt() -> impl Strategy<Value = f64> {
@@ -281,18 +288,7 @@ fn anti_windup() -> impl Strategy<Value = [AntiWindup<f64>; L]> {
 /// Small signals most of the time (so that integrals, filters and limits interact over a
 /// sequence), the hostile values of `value()` now and then.
 fn pid_signals() -> impl Strategy<Value = [TrackingSignals<f64>; L]> {
-    let v = || prop_oneof![12 => -0.05..0.05f64, 1 => value()];
-    prop::array::uniform8(prop::array::uniform7(v())).prop_map(|lanes| {
-        lanes.map(|v| TrackingSignals {
-            reference_position: v[0],
-            reference_velocity: v[1],
-            reference_acceleration: v[2],
-            reference_jerk: v[3],
-            position: v[4],
-            velocity: v[5],
-            acceleration: v[6],
-        })
-    })
+    signals_of(prop_oneof![12 => -0.05..0.05f64, 1 => value()])
 }
 
 /// The sample period of one update: mostly the same, sometimes another or a bad one (a `dt`
