@@ -52,8 +52,7 @@ use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
-use crate::sensing::Measured;
-use crate::sensing::SensingSpec;
+use crate::sensing::{Measured, SensingSpec};
 use crate::simulation::LoopCore;
 use loop_lanes::LoopLanes;
 

@@ -265,7 +265,7 @@ impl OutcomeObserver {
 
     /// What it reads of one sample: its instant, the true position, the controller's fault.
     #[inline]
-    pub(crate) fn observe(&mut self, time_s: f64, position_m: f64, fault: vscpid_control::Fault) {
+    fn observe(&mut self, time_s: f64, position_m: f64, fault: vscpid_control::Fault) {
         let y = position_m.abs();
         self.peak_abs_position_m = if y.is_nan() {
             f64::INFINITY

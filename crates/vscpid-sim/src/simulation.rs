@@ -296,7 +296,7 @@ where
     /// The part of [`LoopCore::complete`] that changes the loop: counters, the held spool
     /// command, the next sample; returns the sample's index, instant and spool command (m).
     #[inline]
-    pub(crate) fn advance(&mut self, out: &ControlOutput<f64>) -> (u64, f64, f64) {
+    fn advance(&mut self, out: &ControlOutput<f64>) -> (u64, f64, f64) {
         let k = self.next;
         let t = k as f64 * self.ts;
         if out.fault != Fault::None {

@@ -4,12 +4,12 @@
 //! [`LoopLanes`] holds what [`crate::simulation::LoopCore`] and the observers change from one
 //! sample to the next (the counters of [`RunStats`], the held spool command, the outcome watch,
 //! the core metrics), one array per field, and updates every lane at once with the operations of
-//! [`LoopCore::advance`](crate::simulation::LoopCore::advance),
-//! [`OutcomeObserver::observe`] and [`crate::metrics::MetricsAccumulator::push`] in the same
-//! order: each lane's counters, outcome and metrics are the bits of its scalar run, which the
-//! batch tests check. With ideal sensing in every lane, the controller's signals are written
-//! from the true outputs directly ([`LoopLanes::ideal_signals`], the arithmetic-free copy of
-//! [`crate::sensing::Sensing::measure`]); other sensing goes through each lane's `LoopCore`.
+//! `LoopCore::advance`, `OutcomeObserver::observe` and
+//! [`crate::metrics::MetricsAccumulator::push`] in the same order: each lane's counters, outcome
+//! and metrics are the bits of its scalar run, which the batch tests check. With ideal sensing in
+//! every lane, the controller's signals are written from the lanes' kinematics directly
+//! ([`LoopLanes::ideal_signals`]: what [`crate::sensing::Sensing::measure`] copies); other
+//! sensing goes through each lane's `LoopCore`.
 
 use vscpid_control::lanes::{OutputLanes, SignalLanes};
 use vscpid_control::Fault;
