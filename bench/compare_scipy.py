@@ -30,7 +30,7 @@ The SciPy side is slow (about a millisecond of Python per 100 us sample); `--dur
 BOTH sides equally (default: the full 2 s dynamic experiment).
 
 Usage: python3 bench/compare_scipy.py [--duration 2.0] [--rtol 1e-10] [--tolerance-m 1e-6]
-numpy and scipy are pip-installed (user site) when missing.
+numpy and scipy go into a temporary venv (`$TMPDIR/vscpid-compare-venv`) when missing.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ from __future__ import annotations
 import argparse
 import csv
 import glob
+import importlib.util
 import json
 import math
 import os
@@ -48,18 +49,26 @@ import tempfile
 import time
 
 
-def ensure_scipy():
-    try:
-        import numpy  # noqa: F401
-        import scipy  # noqa: F401
-    except ImportError:
-        print("numpy/scipy missing: pip-installing them ...", file=sys.stderr)
-        subprocess.check_call([sys.executable, "-m", "pip", "install", "--user", "numpy", "scipy"])
-        import site
-        import importlib
+VENV = os.path.join(tempfile.gettempdir(), "vscpid-compare-venv")
 
-        importlib.invalidate_caches()
-        sys.path.append(site.getusersitepackages())
+
+def ensure_scipy():
+    """numpy and scipy: when missing, re-run this script inside a temporary venv (nothing is
+    installed outside it); imported by another script, that script must provide them."""
+    if importlib.util.find_spec("numpy") and importlib.util.find_spec("scipy"):
+        return
+    if __name__ != "__main__" or os.environ.get("VSCPID_COMPARE_IN_VENV"):
+        raise SystemExit(
+            "compare_scipy: numpy and scipy are needed "
+            "(`python3 bench/compare_scipy.py` puts them into a temporary venv)"
+        )
+    py = os.path.join(VENV, "bin", "python")
+    if not os.path.exists(py):
+        print(f"numpy/scipy missing: creating {VENV} ...", file=sys.stderr)
+        subprocess.check_call([sys.executable, "-m", "venv", VENV])
+    subprocess.check_call([py, "-m", "pip", "install", "-q", "numpy", "scipy"])
+    env = dict(os.environ, VSCPID_COMPARE_IN_VENV="1")
+    os.execve(py, [py, os.path.abspath(__file__)] + sys.argv[1:], env)
 
 
 ensure_scipy()
