@@ -485,7 +485,8 @@ where
         .iter()
         .all(|l| matches!(l.prepared.scenario().sensing, SensingSpec::Ideal));
     let mut signals = SignalLanes::<f64, L>::zeros();
-    // Each lane's measurement of the sample, between its sensing and its record (`sensed`).
+    // Each lane's measurement of the sample, between its sensing and its record (`sensed`;
+    // only where records are built).
     let mut measured = vec![Measured::default(); n];
     let mut sensed = [false; L];
     let mut errors: Vec<Option<SimError>> = vec![None; n];
@@ -546,8 +547,11 @@ where
             sys.plants.kinematics(&x, &f, &mut kinematics);
         } else {
             sys.plants.outputs(&x, &f, &mut truth);
-            for (i, o) in truth.iter().enumerate() {
-                kinematics[0][i] = o.position_m;
+            if loops.is_some() {
+                // The positions the lane-form tail reads.
+                for (i, o) in truth.iter().enumerate() {
+                    kinematics[0][i] = o.position_m;
+                }
             }
         }
         for i in 0..n {
@@ -575,8 +579,8 @@ where
                 signals.set(i, &lane.signals);
                 if !core_only {
                     measured[i] = lane.measured;
+                    sensed[i] = true;
                 }
-                sensed[i] = true;
             } else {
                 let record = cores[i].step_with_outputs(xi, steps_taken, &r, load, &truth[i]);
                 metrics[i].on_sample(&record);
@@ -594,7 +598,6 @@ where
                 // What `complete` and the observers do with the record, without the record (a
                 // failed lane's values go on meaningless and are never read).
                 loops.complete(t, steps_taken, &r, &kinematics[0], &out);
-                sensed.fill(false);
             } else {
                 for i in 0..n {
                     if core::mem::take(&mut sensed[i]) {
