@@ -226,7 +226,7 @@ where
             ..self.held
         };
         let truth = plant.outputs(&self.x, &input);
-        self.finish_sample(reference_sample, (f, df), truth)
+        self.finish_sample(&reference_sample, (f, df), &truth)
     }
 
     /// The rest of a sample once the load `(FL, FL')` at `t_k` and the true outputs `truth`
@@ -235,13 +235,13 @@ where
     /// ([`LoopCore::complete`]).
     fn finish_sample(
         &mut self,
-        reference_sample: ReferenceSample,
+        reference_sample: &ReferenceSample,
         load: (f64, f64),
-        truth: PlantOutputs,
+        truth: &PlantOutputs,
     ) -> SampleRecord {
-        let sensed = self.sense(&reference_sample, load, &truth);
+        let sensed = self.sense(reference_sample, load, truth);
         let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
-        self.complete(&reference_sample, load.0, &truth, &sensed.measured, out)
+        self.complete(reference_sample, load.0, truth, &sensed.measured, out)
     }
 
     /// The first part of [`LoopCore::finish_sample`]: the held load, the measurement and the
@@ -333,9 +333,8 @@ where
         load: (f64, f64),
         truth: &PlantOutputs,
     ) -> SampleRecord {
-        let sensed = self.sense_with_outputs(x, rk4_steps, reference, load, truth);
-        let out: ControlOutput<f64> = self.controller.update(&sensed.signals, self.ts);
-        self.complete(reference, load.0, truth, &sensed.measured, out)
+        self.take_state(x, rk4_steps);
+        self.finish_sample(reference, load, truth)
     }
 
     /// [`LoopCore::step_with_outputs`] up to the controller: for a batch whose lanes' laws
@@ -350,10 +349,16 @@ where
         load: (f64, f64),
         truth: &PlantOutputs,
     ) -> Sensed {
+        self.take_state(x, rk4_steps);
+        self.sense(reference, load, truth)
+    }
+
+    /// A batch's state `x` at the next sample, reached with `rk4_steps` RK4 steps.
+    #[inline]
+    fn take_state(&mut self, x: [f64; N], rk4_steps: u64) {
         debug_assert!(self.reference_override.is_none(), "a batch has no override");
         self.x = x;
         self.stats.rk4_steps += rk4_steps;
-        self.sense(reference, load, truth)
     }
 
     /// The spool command (m) held since the last sample.
