@@ -100,6 +100,13 @@ pub fn faster_build_available() -> bool {
     }
 }
 
+/// What to tell a user for whom [`faster_build_available`] is `true` (the CLI prints it after a
+/// batched study and on `vscpid bench`'s machine line).
+pub const FASTER_BUILD_HINT: &str = "this CPU has AVX2 but this build's lanes use SSE2: a build \
+     with RUSTFLAGS=\"-C target-cpu=x86-64-v3\" runs batched studies faster (2.4-2.7x for the \
+     paper model, 1.2x for the two-chamber model on the machine of docs/performance.md), with \
+     the same results (docs/performance.md, \"A build for this CPU\")";
+
 /// Why the runs of `prepared` cannot be batched, or `None` when they can.
 pub fn lockstep_unsupported(prepared: &PreparedScenario) -> Option<&'static str> {
     let phases = match prepared.plants() {

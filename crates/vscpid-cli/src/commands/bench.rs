@@ -122,10 +122,9 @@ fn machine_info() -> String {
         "release"
     };
     let hint = if vscpid_sim::batch::faster_build_available() {
-        " (this CPU has AVX2: a build with RUSTFLAGS=\"-C target-cpu=x86-64-v3\" runs batches \
-         faster, with the same results; docs/performance.md, \"A build for this CPU\")"
+        format!(" ({})", vscpid_sim::batch::FASTER_BUILD_HINT)
     } else {
-        ""
+        String::new()
     };
     format!(
         "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}, load average {load}; \
