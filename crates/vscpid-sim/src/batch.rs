@@ -19,8 +19,11 @@
 //!   ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`],
 //!   [`vscpid_control::PidLanes`]: each lane the scalar law's bits, with the branches as
 //!   selects) between each lane's sensing and the rest of its sample;
-//! * when, besides, the study reads only the core metrics (its default; the robustness study),
-//!   the counters, outcome watch and metrics of every lane are updated together too
+//! * when, besides, the study reads only metrics with a lane form (the core metrics, its
+//!   default and the robustness study's; the error integrals, control effort and chattering,
+//!   steady-state and per-direction errors, settling and the disturbance: everything but the
+//!   phase lag and the reversal roughness), the counters, outcome watch and metrics of every
+//!   lane are updated together too
 //!   (`loop_lanes::LoopLanes`) and no record is built; with ideal sensing in every lane the laws'
 //!   signals come from the lanes' kinematics ([`vscpid_plant::PlantLanes::kinematics`]) without
 //!   a per-lane step at all.
@@ -47,7 +50,7 @@ mod loop_lanes;
 
 use crate::disturbance::{add_step, At, Disturbance};
 use crate::error::SimError;
-use crate::metrics::MetricNeeds;
+use crate::metrics::{MetricLanes, MetricNeeds};
 use crate::observer::{MetricsObserver, Observer};
 use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
@@ -483,11 +486,18 @@ where
         .collect::<Option<Vec<_>>>()
         .and_then(|v| v.try_into().ok());
     let mut lane_laws = laws.as_ref().and_then(LaneLaws::of);
-    // With the laws in lane form and only the core metrics needed (a study's default, the
-    // robustness study's), the rest of each sample is in lane form too and no record is built.
-    let core_only = lane_laws.is_some() && needs == MetricNeeds::CORE;
+    // With the laws in lane form and only metrics that have a lane form needed (the core: a
+    // study's default, the robustness study's; the error integrals, control, steady-state,
+    // per-direction, settling and disturbance groups), the rest of each sample is in lane form
+    // too and no record is built (`MetricLanes::try_new` also checks that the runs share the
+    // metrics' configuration where the lanes need it).
+    let metric_lanes = lane_laws
+        .is_some()
+        .then(|| MetricLanes::<L>::try_new(&metrics_configs))
+        .flatten();
+    let lane_tail = metric_lanes.is_some();
     let bounds: Vec<_> = watches.iter().map(OutcomeObserver::bound).collect();
-    let mut loops = core_only.then(|| LoopLanes::<L>::new(&config, &bounds));
+    let mut loops = metric_lanes.map(|m| LoopLanes::<L>::new(&config, &bounds, m));
     let all_ideal = lanes
         .iter()
         .all(|l| matches!(l.prepared.scenario().sensing, SensingSpec::Ideal));
@@ -502,7 +512,7 @@ where
     // Position, velocity, acceleration of every lane: all the lane-form tail reads of the
     // outputs with ideal sensing (`PlantLanes::kinematics`, the outputs' bits).
     let mut kinematics = [[0.0; L]; 3];
-    let kinematics_only = core_only && all_ideal;
+    let kinematics_only = lane_tail && all_ideal;
     let ts = config.sample_period_s();
     let substeps = config.substeps;
     let mut alive = n;
@@ -584,7 +594,7 @@ where
             if lane_laws.is_some() {
                 let lane = cores[i].sense_with_outputs(xi, steps_taken, &r, load, &truth[i]);
                 signals.set(i, &lane.signals);
-                if !core_only {
+                if !lane_tail {
                     measured[i] = lane.measured;
                     sensed[i] = true;
                 }

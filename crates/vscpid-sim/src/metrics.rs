@@ -34,6 +34,11 @@
 
 use std::f64::consts::PI;
 
+mod lanes;
+pub(crate) use lanes::MetricLanes;
+#[cfg(test)]
+pub(crate) use lanes::LANE_GROUPS;
+
 /// Which of the optional metric groups an accumulator computes.
 ///
 /// The core metrics — sample count, RMSE, max |e| and IAE — are always computed. Every other
@@ -231,64 +236,6 @@ impl Settle {
 #[inline(always)]
 fn iae_step(pe: f64, ae: f64, dt: f64) -> f64 {
     0.5 * (pe.abs() + ae) * dt
-}
-
-/// The core metrics (samples, RMSE, max |e|, IAE: [`MetricNeeds::CORE`]) of `L` runs sampled at
-/// the same instants against the same reference, in structure-of-arrays form: what a lockstep
-/// batch (`crate::batch`) computes when a study needs only those. Lane `i` performs the
-/// operations of [`MetricsAccumulator::push`] on its run's samples in the same order, so
-/// [`CoreLanes::accumulator`] gives the accumulator that run's samples would have built, bit
-/// for bit.
-#[derive(Clone, Debug)]
-pub(crate) struct CoreLanes<const L: usize> {
-    n: u64,
-    sum_e2: [f64; L],
-    max_e: [f64; L],
-    iae: [f64; L],
-    /// The previous sample's instant and errors.
-    prev: Option<(f64, [f64; L])>,
-}
-
-impl<const L: usize> CoreLanes<L> {
-    pub(crate) fn new() -> Self {
-        Self {
-            n: 0,
-            sum_e2: [0.0; L],
-            max_e: [0.0; L],
-            iae: [0.0; L],
-            prev: None,
-        }
-    }
-
-    /// One sample of every lane: the instant, each lane's true position, the reference.
-    #[inline]
-    pub(crate) fn push(&mut self, time_s: f64, position_m: &[f64; L], reference_m: f64) {
-        let e: [f64; L] = core::array::from_fn(|i| position_m[i] - reference_m);
-        self.n += 1;
-        for ((sum_e2, max_e), &e) in self.sum_e2.iter_mut().zip(&mut self.max_e).zip(&e) {
-            *sum_e2 += e * e;
-            *max_e = max_e.max(e.abs());
-        }
-        if let Some((t_prev, pe)) = self.prev {
-            let dt = time_s - t_prev;
-            for i in 0..L {
-                self.iae[i] += iae_step(pe[i], e[i].abs(), dt);
-            }
-        }
-        self.prev = Some((time_s, e));
-    }
-
-    /// Lane `lane`'s accumulator, as [`MetricsAccumulator::push`] would have left it for a
-    /// configuration whose `needs` is [`MetricNeeds::CORE`] (the only groups it computes).
-    pub(crate) fn accumulator(&self, lane: usize, cfg: MetricsConfig) -> MetricsAccumulator {
-        debug_assert_eq!(cfg.needs, MetricNeeds::CORE);
-        let mut acc = MetricsAccumulator::new(cfg);
-        acc.n = self.n;
-        acc.sum_e2 = self.sum_e2[lane];
-        acc.max_e = self.max_e[lane];
-        acc.iae = self.iae[lane];
-        acc
-    }
 }
 
 /// The streaming accumulator.

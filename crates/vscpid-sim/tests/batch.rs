@@ -109,7 +109,7 @@ fn check_layout(
 /// [`check`] on the scenarios `make(j, load_time_s)`: 11 runs (one full batch and a padded one)
 /// with the load at `load_time_s` in every lane (the uniform load path) and every metric, of which
 /// at least one but not all diverge; then one batch with the load at `first_s + step_s · j` in
-/// lane `j` (the per-lane load path), core metrics.
+/// lane `j` (the per-lane load path), core metrics and then every group with a lane form.
 fn check_batches(
     make: impl Fn(usize, f64) -> Scenario,
     load_time_s: f64,
@@ -123,6 +123,18 @@ fn check_batches(
         .map(|j| make(j, first_s + step_s * j as f64))
         .collect();
     check(&scenarios, MetricNeeds::CORE);
+    // Every group with a lane form (`metrics::MetricLanes`): error integrals, control,
+    // steady-state and per-direction errors, computed for all lanes together.
+    check(
+        &scenarios,
+        MetricNeeds {
+            error_integrals: true,
+            control: true,
+            steady_state: true,
+            direction: true,
+            ..MetricNeeds::CORE
+        },
+    );
 }
 
 #[test]

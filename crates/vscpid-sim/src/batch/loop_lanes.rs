@@ -1,9 +1,11 @@
 //! The per-sample part of a lockstep batch in lane form, for the common case of a study: every
-//! lane's law has a lane form and the study reads only the core metrics.
+//! lane's law has a lane form and the study reads only metrics that have one
+//! ([`MetricLanes`]: the core, the error integrals, the control groups, the
+//! steady-state and per-direction errors, settling, the disturbance).
 //!
 //! [`LoopLanes`] holds what [`crate::simulation::LoopCore`] and the observers change from one
 //! sample to the next (the counters of [`RunStats`], the held spool command, the outcome watch,
-//! the core metrics), one array per field, and updates every lane at once with the operations of
+//! the metrics), one array per field, and updates every lane at once with the operations of
 //! `LoopCore::advance`, `OutcomeObserver::observe` and
 //! [`crate::metrics::MetricsAccumulator::push`] in the same order: each lane's counters, outcome
 //! and metrics are the bits of its scalar run, which the batch tests check. With ideal sensing in
@@ -14,12 +16,12 @@
 use vscpid_control::lanes::{OutputLanes, SignalLanes};
 use vscpid_control::Fault;
 
-use crate::metrics::{CoreLanes, MetricsAccumulator, MetricsConfig};
+use crate::metrics::{MetricLanes, MetricsAccumulator, MetricsConfig};
 use crate::outcome::{OutcomeObserver, PositionBound};
 use crate::reference::ReferenceSample;
 use crate::runner::{RunConfig, RunStats};
 
-/// `L` loops' counters, held spool commands, outcome watches and core metrics (see the module
+/// `L` loops' counters, held spool commands, outcome watches and metrics (see the module
 /// docs). A lane that failed goes on with meaningless values that are never read.
 pub(super) struct LoopLanes<const L: usize> {
     spool_m_per_unit: f64,
@@ -37,12 +39,17 @@ pub(super) struct LoopLanes<const L: usize> {
     /// update with selects; sample instants are never NaN).
     first_outside_s: [f64; L],
     first_fault_s: [f64; L],
-    metrics: CoreLanes<L>,
+    metrics: MetricLanes<L>,
 }
 
 impl<const L: usize> LoopLanes<L> {
-    /// Loops of `config` (every lane's) whose outcomes are judged against `bounds`.
-    pub(super) fn new(config: &RunConfig, bounds: &[PositionBound]) -> Self {
+    /// Loops of `config` (every lane's) whose outcomes are judged against `bounds` and whose
+    /// metrics `metrics` computes.
+    pub(super) fn new(
+        config: &RunConfig,
+        bounds: &[PositionBound],
+        metrics: MetricLanes<L>,
+    ) -> Self {
         Self {
             spool_m_per_unit: config.output_unit.spool_m_per_unit(),
             samples: 0,
@@ -56,7 +63,7 @@ impl<const L: usize> LoopLanes<L> {
             peak_abs_position_m: [0.0; L],
             first_outside_s: [f64::NAN; L],
             first_fault_s: [f64::NAN; L],
-            metrics: CoreLanes::new(),
+            metrics,
         }
     }
 
@@ -84,7 +91,7 @@ impl<const L: usize> LoopLanes<L> {
     }
 
     /// The rest of sample `t` once the laws gave `out`: counters and held spool commands
-    /// (`LoopCore::advance`), outcome (`OutcomeObserver::observe`) and core metrics of every
+    /// (`LoopCore::advance`), outcome (`OutcomeObserver::observe`) and metrics of every
     /// lane at true positions `position` (m); `rk4_steps` were taken since the previous sample.
     #[inline]
     pub(super) fn complete(
@@ -117,7 +124,13 @@ impl<const L: usize> LoopLanes<L> {
             let fault = out.fault[i] != Fault::None;
             self.first_fault_s[i] = if first.is_nan() & fault { t } else { first };
         }
-        self.metrics.push(t, position, reference.position_m);
+        self.metrics.push(
+            t,
+            position,
+            reference.position_m,
+            reference.velocity_m_s,
+            &out.u,
+        );
     }
 
     /// Lane `lane`'s counters, as `LoopCore::stats` gives them.
@@ -143,7 +156,7 @@ impl<const L: usize> LoopLanes<L> {
         watch
     }
 
-    /// Lane `lane`'s metrics accumulator (`cfg.needs` must be the core).
+    /// Lane `lane`'s metrics accumulator (`cfg` as given to `MetricLanes::try_new` for it).
     pub(super) fn metrics(&self, lane: usize, cfg: MetricsConfig) -> MetricsAccumulator {
         self.metrics.accumulator(lane, cfg)
     }
@@ -157,12 +170,26 @@ mod tests {
     use vscpid_control::{ControlOutput, OutputUnit};
     use vscpid_plant::PlantOutputs;
 
-    /// Every lane's counters, outcome watch and core metrics against the scalar observers fed
-    /// the same samples, and against counts by hand: faults, saturation, NaN and out-of-bound
-    /// positions at chosen samples.
+    /// Every lane's counters, outcome watch and metrics against the scalar observers fed the
+    /// same samples, and against counts by hand: faults, saturation, NaN and out-of-bound
+    /// positions at chosen samples; for the core metrics, every lane group and one of them.
     #[test]
-    #[allow(clippy::needless_range_loop)] // lane `i` of several arrays at once
     fn lanes_equal_the_scalar_observers_and_counters() {
+        use crate::metrics::{MetricNeeds, LANE_GROUPS};
+        for needs in [
+            MetricNeeds::CORE,
+            LANE_GROUPS,
+            MetricNeeds {
+                control: true,
+                ..MetricNeeds::CORE
+            },
+        ] {
+            check_lanes(needs);
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)] // lane `i` of several arrays at once
+    fn check_lanes(needs: crate::metrics::MetricNeeds) {
         const L: usize = 4;
         let config = RunConfig {
             sample_rate_hz: 1000.0,
@@ -177,8 +204,9 @@ mod tests {
         });
         let ts = config.sample_period_s();
         let mut cfg = MetricsConfig::new(config.duration_s, ts);
-        cfg.needs = crate::metrics::MetricNeeds::CORE;
-        let mut lanes = LoopLanes::<L>::new(&config, &bounds);
+        cfg.needs = needs;
+        let metric_lanes = MetricLanes::try_new(&[cfg]).expect("lane groups");
+        let mut lanes = LoopLanes::<L>::new(&config, &bounds, metric_lanes);
         let mut watches = bounds.map(OutcomeObserver::with_bound);
         let mut metrics: [MetricsObserver; L] = core::array::from_fn(|_| MetricsObserver::new(cfg));
         let (mut faults, mut saturated, mut max_spool) = ([0u64; L], [0u64; L], [0.0f64; L]);
@@ -186,6 +214,12 @@ mod tests {
             let t = k as f64 * ts;
             let reference = ReferenceSample {
                 position_m: 0.02 * (40.0 * t).sin(),
+                // Both signs and zero (the per-direction errors).
+                velocity_m_s: if k % 11 == 0 {
+                    0.0
+                } else {
+                    0.8 * (40.0 * t).cos()
+                },
                 ..ReferenceSample::default()
             };
             let mut truth = [PlantOutputs::default(); L];
@@ -206,7 +240,12 @@ mod tests {
                 if i == 2 && k == 17 {
                     truth[i].position_m = f64::NAN;
                 }
-                out.u[i] = 5.0 * (50.0 * t - i as f64).cos();
+                // Sign changes, and zeros that keep the last sign (the zero crossings).
+                out.u[i] = if (k + i as u64) % 6 == 0 {
+                    0.0
+                } else {
+                    5.0 * (50.0 * t - i as f64).cos()
+                };
                 out.saturated[i] = (k + i as u64) % 5 == 0;
                 if i == 1 && (k == 9 || k == 30) {
                     out.fault[i] = Fault::NonFiniteInput;

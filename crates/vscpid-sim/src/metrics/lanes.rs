@@ -1,0 +1,503 @@
+//! The metrics of `L` runs in lockstep, in structure-of-arrays form: [`MetricLanes`].
+
+// Lane `i` of several arrays at once, in loops the compiler vectorises.
+#![allow(clippy::needless_range_loop)]
+
+use super::{iae_step, MetricNeeds, MetricsAccumulator, MetricsConfig, Settle};
+
+/// The metric groups [`MetricLanes`] computes: the core (samples, RMSE, max |e|, IAE), the
+/// error integrals (ISE, ITAE), the control groups (effort, chattering, zero crossings), the
+/// steady-state error, the error per direction of the reference, settling (time, overshoot)
+/// and the disturbance (peak error, recovery time). The phase lag (a DFT with a `sin_cos` per
+/// sample) and the reversal roughness (a ring buffer) are computed from each run's records.
+pub(crate) const LANE_GROUPS: MetricNeeds = MetricNeeds {
+    error_integrals: true,
+    control: true,
+    steady_state: true,
+    direction: true,
+    settling: true,
+    disturbance: true,
+    ..MetricNeeds::CORE
+};
+
+/// `Settle` of `L` lanes: whether each was pushed, its candidate instant (NaN for none).
+#[derive(Clone, Copy, Debug)]
+struct SettleLanes<const L: usize> {
+    seen: [bool; L],
+    candidate: [f64; L],
+}
+
+impl<const L: usize> SettleLanes<L> {
+    fn new() -> Self {
+        Self {
+            seen: [false; L],
+            candidate: [f64::NAN; L],
+        }
+    }
+
+    /// `Settle::push` of lane `i` at `t` (never NaN), where `pushed`.
+    #[inline(always)]
+    fn push(&mut self, i: usize, pushed: bool, t: f64, outside: bool) {
+        let candidate = self.candidate[i];
+        let next = if outside {
+            f64::NAN
+        } else if candidate.is_nan() {
+            t
+        } else {
+            candidate
+        };
+        self.candidate[i] = if pushed { next } else { candidate };
+        self.seen[i] |= pushed;
+    }
+
+    fn lane(&self, i: usize) -> Settle {
+        Settle {
+            seen: self.seen[i],
+            candidate: (!self.candidate[i].is_nan()).then_some(self.candidate[i]),
+        }
+    }
+}
+
+/// The metrics of [`LANE_GROUPS`] of `L` runs sampled at the same instants against the same
+/// reference, in structure-of-arrays form: what a lockstep batch (`crate::batch`) computes when
+/// a study needs no other group. Lane `i` performs the operations of
+/// [`MetricsAccumulator::push`] on its run's samples in the same order, for the groups `needs`
+/// switches on, so [`MetricLanes::accumulator`] gives the accumulator that run's samples would
+/// have built, bit for bit.
+#[derive(Clone, Debug)]
+pub(crate) struct MetricLanes<const L: usize> {
+    needs: MetricNeeds,
+    /// The steady-state window's start, `0.9 T − 1e-12` (s).
+    steady_from_s: f64,
+    /// The configuration the lanes share (their step, bands), and each lane's load event.
+    shared: MetricsConfig,
+    disturbance_time_s: [Option<f64>; L],
+    n: u64,
+    sum_e2: [f64; L],
+    max_e: [f64; L],
+    iae: [f64; L],
+    ise: [f64; L],
+    itae: [f64; L],
+    effort2: [f64; L],
+    effort1: [f64; L],
+    tv_u: [f64; L],
+    crossings: [u64; L],
+    last_sign_u: [f64; L],
+    ss_sum: [f64; L],
+    ss_n: u64,
+    ext_max: [f64; L],
+    ret_max: [f64; L],
+    settle: SettleLanes<L>,
+    dev_max: [f64; L],
+    dist_peak: [f64; L],
+    recover: SettleLanes<L>,
+    /// The previous sample's instant, errors and controls.
+    prev: Option<(f64, [f64; L], [f64; L])>,
+}
+
+impl<const L: usize> MetricLanes<L> {
+    /// Lanes computing the groups `configs[0].needs` for runs of the metrics configurations
+    /// `configs` (lane `i` of `configs[i]`, the lanes beyond of `configs[0]`), or `None` when
+    /// `needs` has a group outside [`LANE_GROUPS`] or the runs differ in what the lanes share:
+    /// `needs`, the duration, the step, the settling fraction and the tracking band (each lane
+    /// has its own load event).
+    pub(crate) fn try_new(configs: &[MetricsConfig]) -> Option<Self> {
+        let first = *configs.first()?;
+        let needs = first.needs;
+        let same = |c: &MetricsConfig| {
+            let bits = |v: Option<(f64, f64, f64)>| v.map(|(a, b, c)| [a, b, c].map(f64::to_bits));
+            c.needs == needs
+                && c.duration_s.to_bits() == first.duration_s.to_bits()
+                && bits(c.step) == bits(first.step)
+                && c.settling_fraction.to_bits() == first.settling_fraction.to_bits()
+                && c.tracking_band_m.to_bits() == first.tracking_band_m.to_bits()
+        };
+        if needs.union(LANE_GROUPS) != LANE_GROUPS || !configs.iter().all(same) {
+            return None;
+        }
+        Some(Self {
+            needs,
+            steady_from_s: 0.9 * first.duration_s - 1e-12,
+            shared: first,
+            disturbance_time_s: core::array::from_fn(|i| {
+                configs.get(i).unwrap_or(&first).disturbance_time_s
+            }),
+            n: 0,
+            sum_e2: [0.0; L],
+            max_e: [0.0; L],
+            iae: [0.0; L],
+            ise: [0.0; L],
+            itae: [0.0; L],
+            effort2: [0.0; L],
+            effort1: [0.0; L],
+            tv_u: [0.0; L],
+            crossings: [0; L],
+            last_sign_u: [0.0; L],
+            ss_sum: [0.0; L],
+            ss_n: 0,
+            ext_max: [0.0; L],
+            ret_max: [0.0; L],
+            settle: SettleLanes::new(),
+            dev_max: [f64::NEG_INFINITY; L],
+            dist_peak: [0.0; L],
+            recover: SettleLanes::new(),
+            prev: None,
+        })
+    }
+
+    /// One sample of every lane: the instant, each lane's true position, the reference's
+    /// position and velocity, each lane's control output `u`.
+    #[inline]
+    pub(crate) fn push(
+        &mut self,
+        time_s: f64,
+        position_m: &[f64; L],
+        reference_m: f64,
+        reference_velocity_m_s: f64,
+        control: &[f64; L],
+    ) {
+        let needs = self.needs;
+        let mut e = [0.0; L];
+        for i in 0..L {
+            e[i] = position_m[i] - reference_m;
+        }
+        self.n += 1;
+        for i in 0..L {
+            self.sum_e2[i] += e[i] * e[i];
+            self.max_e[i] = self.max_e[i].max(e[i].abs());
+        }
+        if let Some((t_prev, pe, pu)) = self.prev {
+            let dt = time_s - t_prev;
+            for i in 0..L {
+                self.iae[i] += iae_step(pe[i], e[i].abs(), dt);
+            }
+            if needs.error_integrals {
+                for i in 0..L {
+                    let (pe, e) = (pe[i], e[i]);
+                    self.ise[i] += 0.5 * (pe * pe + e * e) * dt;
+                    self.itae[i] += 0.5 * (t_prev * pe.abs() + time_s * e.abs()) * dt;
+                }
+            }
+            if needs.control {
+                for i in 0..L {
+                    let (pu, u) = (pu[i], control[i]);
+                    self.effort2[i] += pu * pu * dt;
+                    self.effort1[i] += pu.abs() * dt;
+                    self.tv_u[i] += (u - pu).abs();
+                }
+            }
+        }
+        if needs.control {
+            for i in 0..L {
+                let u = control[i];
+                // The sign of `u`, 0 for 0 and NaN; a zero keeps the last sign.
+                let su = if u > 0.0 {
+                    1.0
+                } else if u < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                let last = self.last_sign_u[i];
+                let crossed = su != 0.0 && last != 0.0 && su != last;
+                self.crossings[i] += u64::from(crossed);
+                self.last_sign_u[i] = if su != 0.0 { su } else { last };
+            }
+        }
+        if needs.steady_state && time_s >= self.steady_from_s {
+            for i in 0..L {
+                self.ss_sum[i] += e[i];
+            }
+            self.ss_n += 1;
+        }
+        if needs.direction {
+            if reference_velocity_m_s > 0.0 {
+                for i in 0..L {
+                    self.ext_max[i] = self.ext_max[i].max(e[i].abs());
+                }
+            } else if reference_velocity_m_s < 0.0 {
+                for i in 0..L {
+                    self.ret_max[i] = self.ret_max[i].max(e[i].abs());
+                }
+            }
+        }
+        if needs.settling {
+            self.push_settling(time_s, position_m, &e);
+        }
+        if needs.disturbance {
+            // `MetricsAccumulator::tolerance`.
+            let cfg = &self.shared;
+            let tolerance = match cfg.step {
+                Some((_, r0, r1)) => cfg.settling_fraction * (r1 - r0).abs(),
+                None => cfg.tracking_band_m,
+            };
+            for i in 0..L {
+                let after = self.disturbance_time_s[i].is_some_and(|td| time_s >= td);
+                let ae = e[i].abs();
+                let peak = self.dist_peak[i].max(ae);
+                self.dist_peak[i] = if after { peak } else { self.dist_peak[i] };
+                self.recover.push(i, after, time_s, ae >= tolerance);
+            }
+        }
+        self.prev = Some((time_s, e, *control));
+    }
+
+    /// The settling group of `MetricsAccumulator::push`: on `[t_start, t_d)`.
+    #[inline]
+    fn push_settling(&mut self, time_s: f64, position_m: &[f64; L], e: &[f64; L]) {
+        let cfg = &self.shared;
+        for i in 0..L {
+            let before_event = self.disturbance_time_s[i].is_none_or(|td| time_s < td);
+            match cfg.step {
+                Some((t0, r0, r1)) => {
+                    let pushed = time_s >= t0 && before_event;
+                    let h = r1 - r0;
+                    let y = position_m[i];
+                    let outside = (y - r1).abs() >= cfg.settling_fraction * h.abs();
+                    self.settle.push(i, pushed, time_s, outside);
+                    let dev = self.dev_max[i].max((y - r0) * h.signum());
+                    self.dev_max[i] = if pushed { dev } else { self.dev_max[i] };
+                }
+                None => {
+                    let outside = e[i].abs() >= cfg.tracking_band_m;
+                    self.settle.push(i, before_event, time_s, outside);
+                }
+            }
+        }
+    }
+
+    /// Lane `lane`'s accumulator, as [`MetricsAccumulator::push`] would have left it for its
+    /// configuration `cfg` (the one given to [`Self::try_new`] for that lane).
+    pub(crate) fn accumulator(&self, lane: usize, cfg: MetricsConfig) -> MetricsAccumulator {
+        debug_assert_eq!(cfg.needs, self.needs);
+        debug_assert_eq!(cfg.disturbance_time_s, self.disturbance_time_s[lane]);
+        let mut acc = MetricsAccumulator::new(cfg);
+        acc.n = self.n;
+        acc.sum_e2 = self.sum_e2[lane];
+        acc.max_e = self.max_e[lane];
+        acc.iae = self.iae[lane];
+        acc.ise = self.ise[lane];
+        acc.itae = self.itae[lane];
+        acc.effort2 = self.effort2[lane];
+        acc.effort1 = self.effort1[lane];
+        acc.tv_u = self.tv_u[lane];
+        acc.crossings = self.crossings[lane];
+        acc.last_sign_u = self.last_sign_u[lane];
+        acc.ss_sum = self.ss_sum[lane];
+        acc.ss_n = self.ss_n;
+        acc.ext_max = self.ext_max[lane];
+        acc.ret_max = self.ret_max[lane];
+        acc.settle = self.settle.lane(lane);
+        acc.dev_max = self.dev_max[lane];
+        acc.dist_peak = self.dist_peak[lane];
+        acc.recover = self.recover.lane(lane);
+        acc
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metrics::MetricsSample;
+
+    /// A small deterministic generator (xorshift64*), uniform in `[-1, 1)`.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let v = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
+            (v >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// Every lane's metrics equal a scalar accumulator's fed the same samples, bit for bit
+    /// (`Debug` of `Metrics`: shortest round-trip digits, the sign of zero), for every subset of
+    /// the lane groups, a tracking and a step reference, a load event at its own instant in
+    /// each lane (none in one), over samples with control outputs that are zero, NaN or change
+    /// sign, reference velocities of both signs and zero, NaN positions, errors that leave and
+    /// re-enter the bands, and the steady-state window.
+    #[test]
+    fn lanes_equal_scalar_accumulators_for_every_subset_of_their_groups() {
+        let (duration, dt) = (0.2, 1e-3);
+        for step in [None, Some((0.02, 0.0, 0.01))] {
+            for mask in 0..64u8 {
+                let needs = MetricNeeds {
+                    error_integrals: mask & 1 != 0,
+                    control: mask & 2 != 0,
+                    steady_state: mask & 4 != 0,
+                    direction: mask & 8 != 0,
+                    settling: mask & 16 != 0,
+                    disturbance: mask & 32 != 0,
+                    ..MetricNeeds::CORE
+                };
+                check(needs, step, duration, dt);
+            }
+        }
+    }
+
+    fn check(needs: MetricNeeds, step: Option<(f64, f64, f64)>, duration: f64, dt: f64) {
+        const L: usize = 5;
+        let configs: [MetricsConfig; L] = core::array::from_fn(|i| {
+            let mut cfg = MetricsConfig::new(duration, dt);
+            cfg.needs = needs;
+            cfg.step = step;
+            // Load events at sample instants (the `>=` of the window), lane 1's before the
+            // step (no settling sample: no overshoot), lane 3 without one, lane 4's after the
+            // end (no disturbance sample).
+            cfg.disturbance_time_s = match i {
+                0 => Some(50.0 * dt),
+                1 => Some(10.0 * dt),
+                2 => Some(110.0 * dt),
+                3 => None,
+                _ => Some(duration + 1.0),
+            };
+            cfg
+        });
+        let mut lanes = MetricLanes::<L>::try_new(&configs).expect("supported");
+        let mut scalar = configs.map(MetricsAccumulator::new);
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15 ^ u64::from(needs.settling));
+        let samples = (duration / dt).round() as u64;
+        for k in 0..=samples {
+            let t = k as f64 * dt;
+            let r = match step {
+                Some((t0, r0, r1)) => {
+                    if t < t0 {
+                        r0
+                    } else {
+                        r1
+                    }
+                }
+                None => 0.01 * (20.0 * t).sin(),
+            };
+            let rv = match k % 7 {
+                0 => 0.0,
+                1..=3 => 0.2 * (20.0 * t).cos(),
+                _ => -0.1 * rng.next().abs(),
+            };
+            let mut y = [0.0; L];
+            let mut u = [0.0; L];
+            for i in 0..L {
+                // Errors below the bands (1e-4 m, 2 % of 1 cm) with bursts out of them.
+                // Lane 4 never inside them (an offset of 2 mm).
+                let burst = (k / 20 + i as u64) % 3 == 0;
+                let scale = if burst { 1e-3 } else { 5e-5 };
+                let offset = if i == 4 { 2e-3 } else { 0.0 };
+                y[i] = r + offset + scale * rng.next();
+                u[i] = match (k + i as u64) % 9 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => 3.0 * rng.next(),
+                };
+            }
+            if k == 37 {
+                y[1] = f64::NAN;
+                u[2] = f64::NAN;
+            }
+            if k == 50 {
+                // A spike at lane 0's load event: in its disturbance window, not in its
+                // settling window.
+                y[0] += 5e-3;
+            }
+            lanes.push(t, &y, r, rv, &u);
+            for i in 0..L {
+                scalar[i].push(&MetricsSample {
+                    time_s: t,
+                    reference_m: r,
+                    reference_velocity_m_s: rv,
+                    position_m: y[i],
+                    control: u[i],
+                });
+            }
+        }
+        let (mut settled, mut recovered) = (0, 0);
+        for i in 0..L {
+            let got = lanes.accumulator(i, configs[i]).finish();
+            let want = scalar[i].finish();
+            assert_eq!(
+                format!("{got:?}"),
+                format!("{want:?}"),
+                "{needs:?}, step {step:?}, lane {i}"
+            );
+            // The cases are there.
+            if needs.control && i != 2 {
+                assert!(want.zero_crossings_per_s > 0.0 && want.effort_u2_s.is_finite());
+            }
+            settled += usize::from(want.settling_time_s.is_some());
+            recovered += usize::from(want.recovery_time_s.is_some());
+            if needs.disturbance {
+                assert_eq!(want.disturbance_peak_error_m.is_some(), i < 3, "lane {i}");
+            }
+            if needs.settling && step.is_some() {
+                assert_eq!(want.overshoot_percent.is_some(), i != 1, "lane {i}");
+            }
+        }
+        if needs.settling {
+            assert!(settled > 0 && settled < L, "{settled} of {L} lanes settled");
+        }
+        if needs.disturbance {
+            assert!(
+                recovered > 0 && recovered < L,
+                "{recovered} of {L} lanes recovered"
+            );
+        }
+    }
+
+    /// What the lanes do not share, or a group without a lane form, leaves the batch to the
+    /// records.
+    #[test]
+    fn other_groups_and_differing_configurations_are_refused() {
+        let mut cfg = MetricsConfig::new(1.0, 1e-3);
+        cfg.needs = LANE_GROUPS;
+        assert!(MetricLanes::<4>::try_new(&[cfg, cfg]).is_some());
+        for needs in [
+            MetricNeeds::ALL,
+            MetricNeeds {
+                phase_lag: true,
+                ..MetricNeeds::CORE
+            },
+            MetricNeeds {
+                reversal_roughness: true,
+                ..LANE_GROUPS
+            },
+        ] {
+            let c = MetricsConfig { needs, ..cfg };
+            assert!(MetricLanes::<4>::try_new(&[c]).is_none());
+        }
+        let others = [
+            MetricsConfig {
+                duration_s: 2.0,
+                ..cfg
+            },
+            MetricsConfig {
+                tracking_band_m: 2e-4,
+                ..cfg
+            },
+            MetricsConfig {
+                settling_fraction: 0.05,
+                ..cfg
+            },
+            MetricsConfig {
+                step: Some((0.1, 0.0, 0.01)),
+                ..cfg
+            },
+            MetricsConfig {
+                needs: MetricNeeds::CORE,
+                ..cfg
+            },
+        ];
+        for other in others {
+            assert!(
+                MetricLanes::<4>::try_new(&[cfg, other]).is_none(),
+                "{other:?}"
+            );
+        }
+        // Each lane its own load event.
+        let own = MetricsConfig {
+            disturbance_time_s: Some(0.5),
+            ..cfg
+        };
+        assert!(MetricLanes::<4>::try_new(&[cfg, own]).is_some());
+    }
+}
