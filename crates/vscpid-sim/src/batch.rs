@@ -19,11 +19,9 @@
 //!   ([`vscpid_control::VscpidLanes`], [`vscpid_control::VspidLanes`],
 //!   [`vscpid_control::PidLanes`]: each lane the scalar law's bits, with the branches as
 //!   selects) between each lane's sensing and the rest of its sample;
-//! * when, besides, the study reads only metrics with a lane form (the core metrics, its
-//!   default and the robustness study's; the error integrals, control effort and chattering,
-//!   steady-state and per-direction errors, settling and the disturbance: everything but the
-//!   phase lag and the reversal roughness), the counters, outcome watch and metrics of every
-//!   lane are updated together too
+//! * when, besides, the lanes' runs share their metrics' configuration but for the load event
+//!   (as a study's runs do), the counters, outcome watch and metrics of every lane are updated
+//!   together too (`metrics::MetricLanes`: every metric group)
 //!   (`loop_lanes::LoopLanes`) and no record is built; with ideal sensing in every lane the laws'
 //!   signals come from the lanes' kinematics ([`vscpid_plant::PlantLanes::kinematics`]) without
 //!   a per-lane step at all.
@@ -486,11 +484,9 @@ where
         .collect::<Option<Vec<_>>>()
         .and_then(|v| v.try_into().ok());
     let mut lane_laws = laws.as_ref().and_then(LaneLaws::of);
-    // With the laws in lane form and only metrics that have a lane form needed (the core: a
-    // study's default, the robustness study's; the error integrals, control, steady-state,
-    // per-direction, settling and disturbance groups), the rest of each sample is in lane form
-    // too and no record is built (`MetricLanes::try_new` also checks that the runs share the
-    // metrics' configuration where the lanes need it).
+    // With the laws in lane form and runs that share their metrics' configuration but for the
+    // load event (`MetricLanes::try_new`), the rest of each sample is in lane form too and no
+    // record is built.
     let metric_lanes = lane_laws
         .is_some()
         .then(|| MetricLanes::<L>::try_new(&metrics_configs))

@@ -36,8 +36,6 @@ use std::f64::consts::PI;
 
 mod lanes;
 pub(crate) use lanes::MetricLanes;
-#[cfg(test)]
-pub(crate) use lanes::LANE_GROUPS;
 
 /// Which of the optional metric groups an accumulator computes.
 ///

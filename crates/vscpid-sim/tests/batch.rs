@@ -109,7 +109,8 @@ fn check_layout(
 /// [`check`] on the scenarios `make(j, load_time_s)`: 11 runs (one full batch and a padded one)
 /// with the load at `load_time_s` in every lane (the uniform load path) and every metric, of which
 /// at least one but not all diverge; then one batch with the load at `first_s + step_s · j` in
-/// lane `j` (the per-lane load path), core metrics and then every group with a lane form.
+/// lane `j` (the per-lane load path): core metrics, some optional groups, and every metric of
+/// runs that do not share their metrics' configuration.
 fn check_batches(
     make: impl Fn(usize, f64) -> Scenario,
     load_time_s: f64,
@@ -123,18 +124,22 @@ fn check_batches(
         .map(|j| make(j, first_s + step_s * j as f64))
         .collect();
     check(&scenarios, MetricNeeds::CORE);
-    // Every group with a lane form (`metrics::MetricLanes`): error integrals, control,
-    // steady-state and per-direction errors, computed for all lanes together.
+    // Some of the optional groups, computed for all lanes together (`metrics::MetricLanes`).
     check(
         &scenarios,
         MetricNeeds {
             error_integrals: true,
             control: true,
-            steady_state: true,
-            direction: true,
+            settling: true,
+            disturbance: true,
             ..MetricNeeds::CORE
         },
     );
+    // Runs whose metrics differ in more than the load event (a tracking band of their own):
+    // the laws update together, each lane's record goes through its scalar observers.
+    let mut varied = scenarios;
+    varied[3].metrics.tracking_band_m = 2e-4;
+    check(&varied, MetricNeeds::ALL);
 }
 
 #[test]

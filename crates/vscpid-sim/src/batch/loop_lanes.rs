@@ -1,7 +1,6 @@
 //! The per-sample part of a lockstep batch in lane form, for the common case of a study: every
-//! lane's law has a lane form and the study reads only metrics that have one
-//! ([`MetricLanes`]: the core, the error integrals, the control groups, the
-//! steady-state and per-direction errors, settling, the disturbance).
+//! lane's law has a lane form and the lanes' runs share their metrics' configuration but for
+//! the load event ([`MetricLanes`]).
 //!
 //! [`LoopLanes`] holds what [`crate::simulation::LoopCore`] and the observers change from one
 //! sample to the next (the counters of [`RunStats`], the held spool command, the outcome watch,
@@ -172,13 +171,13 @@ mod tests {
 
     /// Every lane's counters, outcome watch and metrics against the scalar observers fed the
     /// same samples, and against counts by hand: faults, saturation, NaN and out-of-bound
-    /// positions at chosen samples; for the core metrics, every lane group and one of them.
+    /// positions at chosen samples; for the core metrics, all of them and one group.
     #[test]
     fn lanes_equal_the_scalar_observers_and_counters() {
-        use crate::metrics::{MetricNeeds, LANE_GROUPS};
+        use crate::metrics::MetricNeeds;
         for needs in [
             MetricNeeds::CORE,
-            LANE_GROUPS,
+            MetricNeeds::ALL,
             MetricNeeds {
                 control: true,
                 ..MetricNeeds::CORE

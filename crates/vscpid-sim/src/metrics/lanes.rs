@@ -3,22 +3,9 @@
 // Lane `i` of several arrays at once, in loops the compiler vectorises.
 #![allow(clippy::needless_range_loop)]
 
-use super::{iae_step, MetricNeeds, MetricsAccumulator, MetricsConfig, Settle};
+use std::f64::consts::PI;
 
-/// The metric groups [`MetricLanes`] computes: the core (samples, RMSE, max |e|, IAE), the
-/// error integrals (ISE, ITAE), the control groups (effort, chattering, zero crossings), the
-/// steady-state error, the error per direction of the reference, settling (time, overshoot)
-/// and the disturbance (peak error, recovery time). The phase lag (a DFT with a `sin_cos` per
-/// sample) and the reversal roughness (a ring buffer) are computed from each run's records.
-pub(crate) const LANE_GROUPS: MetricNeeds = MetricNeeds {
-    error_integrals: true,
-    control: true,
-    steady_state: true,
-    direction: true,
-    settling: true,
-    disturbance: true,
-    ..MetricNeeds::CORE
-};
+use super::{iae_step, MetricNeeds, MetricsAccumulator, MetricsConfig, Settle};
 
 /// `Settle` of `L` lanes: whether each was pushed, its candidate instant (NaN for none).
 #[derive(Clone, Copy, Debug)]
@@ -58,9 +45,104 @@ impl<const L: usize> SettleLanes<L> {
     }
 }
 
-/// The metrics of [`LANE_GROUPS`] of `L` runs sampled at the same instants against the same
-/// reference, in structure-of-arrays form: what a lockstep batch (`crate::batch`) computes when
-/// a study needs no other group. Lane `i` performs the operations of
+/// `MetricsAccumulator::push_roughness` of `L` lanes: the reversals, the window and which
+/// samples were counted depend only on the instants and the reference, so they are shared; the
+/// ring holds each lane's `|Δe|`.
+#[derive(Clone, Debug)]
+struct RoughnessLanes<const L: usize> {
+    ring: Vec<(u64, [f64; L])>,
+    ring_head: usize,
+    last_vel_sign: f64,
+    count_until: u64,
+    last_counted: Option<u64>,
+    rough_tv: [f64; L],
+    rough_n: u64,
+    reversals: u64,
+}
+
+impl<const L: usize> RoughnessLanes<L> {
+    /// A ring of `w` samples (the accumulator's size for the configuration).
+    fn new(w: usize) -> Self {
+        Self {
+            ring: vec![(u64::MAX, [0.0; L]); w],
+            ring_head: 0,
+            last_vel_sign: 0.0,
+            count_until: 0,
+            last_counted: None,
+            rough_tv: [0.0; L],
+            rough_n: 0,
+            reversals: 0,
+        }
+    }
+
+    /// Sample `k` at reference velocity `v` with each lane's `|Δe|` `de`.
+    fn push(&mut self, k: u64, v: f64, de: &[f64; L]) {
+        let w = self.ring.len() as u64;
+        let sign = if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let reversal = sign != 0.0 && self.last_vel_sign != 0.0 && sign != self.last_vel_sign;
+        if sign != 0.0 {
+            self.last_vel_sign = sign;
+        }
+        if reversal {
+            self.reversals += 1;
+            // The past window: ring entries newer than what was already counted, in the
+            // accumulator's order.
+            for (idx, d) in &self.ring {
+                let idx = *idx;
+                if idx != u64::MAX && idx + w >= k && self.last_counted.is_none_or(|c| idx > c) {
+                    for i in 0..L {
+                        self.rough_tv[i] += d[i];
+                    }
+                    self.rough_n += 1;
+                }
+            }
+            if let Some(max_idx) = self
+                .ring
+                .iter()
+                .filter(|e| e.0 != u64::MAX)
+                .map(|e| e.0)
+                .max()
+            {
+                self.last_counted = Some(self.last_counted.map_or(max_idx, |c| c.max(max_idx)));
+            }
+            self.count_until = k + w;
+        }
+        if self.reversals > 0 && k <= self.count_until && self.last_counted.is_none_or(|c| k > c) {
+            for i in 0..L {
+                self.rough_tv[i] += de[i];
+            }
+            self.rough_n += 1;
+            self.last_counted = Some(k);
+        }
+        if w > 0 {
+            self.ring[self.ring_head] = (k, *de);
+            self.ring_head += 1;
+            if self.ring_head == self.ring.len() {
+                self.ring_head = 0;
+            }
+        }
+    }
+
+    /// What `MetricsAccumulator::finish` reads of lane `lane`'s roughness.
+    fn fill(&self, lane: usize, acc: &mut MetricsAccumulator) {
+        acc.rough_tv = self.rough_tv[lane];
+        acc.rough_n = self.rough_n;
+        acc.reversals = self.reversals;
+    }
+}
+
+/// The metrics of `L` runs sampled at the same instants against the same reference, in
+/// structure-of-arrays form: what a lockstep batch (`crate::batch`) computes instead of a
+/// record and an accumulator per lane. What depends only on the instant and the reference (the
+/// steady-state, settling and phase windows, the DFT's `sin_cos` and the reference's own
+/// coefficients, the velocity reversals and the roughness window's bookkeeping) is computed
+/// once for all lanes. Lane `i` performs the operations of
 /// [`MetricsAccumulator::push`] on its run's samples in the same order, for the groups `needs`
 /// switches on, so [`MetricLanes::accumulator`] gives the accumulator that run's samples would
 /// have built, bit for bit.
@@ -87,6 +169,12 @@ pub(crate) struct MetricLanes<const L: usize> {
     ss_n: u64,
     ext_max: [f64; L],
     ret_max: [f64; L],
+    /// The phase-lag window `[start, end)` (shifted by half a sample, as the accumulator's),
+    /// `None` when the phase lag is not computed.
+    phase: Option<(f64, f64)>,
+    dft_y: [(f64, f64); L],
+    dft_r: (f64, f64),
+    roughness: RoughnessLanes<L>,
     settle: SettleLanes<L>,
     dev_max: [f64; L],
     dist_peak: [f64; L],
@@ -98,23 +186,34 @@ pub(crate) struct MetricLanes<const L: usize> {
 impl<const L: usize> MetricLanes<L> {
     /// Lanes computing the groups `configs[0].needs` for runs of the metrics configurations
     /// `configs` (lane `i` of `configs[i]`, the lanes beyond of `configs[0]`), or `None` when
-    /// `needs` has a group outside [`LANE_GROUPS`] or the runs differ in what the lanes share:
-    /// `needs`, the duration, the step, the settling fraction and the tracking band (each lane
-    /// has its own load event).
+    /// the runs differ in what the lanes share: everything but the load event, which each lane
+    /// has of its own.
     pub(crate) fn try_new(configs: &[MetricsConfig]) -> Option<Self> {
         let first = *configs.first()?;
         let needs = first.needs;
         let same = |c: &MetricsConfig| {
             let bits = |v: Option<(f64, f64, f64)>| v.map(|(a, b, c)| [a, b, c].map(f64::to_bits));
+            let equal = |a: f64, b: f64| a.to_bits() == b.to_bits();
             c.needs == needs
-                && c.duration_s.to_bits() == first.duration_s.to_bits()
+                && equal(c.duration_s, first.duration_s)
                 && bits(c.step) == bits(first.step)
-                && c.settling_fraction.to_bits() == first.settling_fraction.to_bits()
-                && c.tracking_band_m.to_bits() == first.tracking_band_m.to_bits()
+                && equal(c.settling_fraction, first.settling_fraction)
+                && equal(c.tracking_band_m, first.tracking_band_m)
+                && c.sinusoid_frequency_hz.map(f64::to_bits)
+                    == first.sinusoid_frequency_hz.map(f64::to_bits)
+                && equal(c.phase_skip_s, first.phase_skip_s)
+                && equal(c.reversal_window_s, first.reversal_window_s)
+                && equal(c.sample_period_s, first.sample_period_s)
         };
-        if needs.union(LANE_GROUPS) != LANE_GROUPS || !configs.iter().all(same) {
+        if !configs.iter().all(same) {
             return None;
         }
+        // The windows as the accumulator sizes them (its ring: allocated once, here).
+        let scalar = MetricsAccumulator::new(first);
+        let half = 0.5 * first.sample_period_s;
+        let phase = scalar
+            .phase_start
+            .map(|start| (start - half, scalar.phase_end - half));
         Some(Self {
             needs,
             steady_from_s: 0.9 * first.duration_s - 1e-12,
@@ -137,6 +236,10 @@ impl<const L: usize> MetricLanes<L> {
             ss_n: 0,
             ext_max: [0.0; L],
             ret_max: [0.0; L],
+            phase,
+            dft_y: [(0.0, 0.0); L],
+            dft_r: (0.0, 0.0),
+            roughness: RoughnessLanes::new(scalar.ring.len()),
             settle: SettleLanes::new(),
             dev_max: [f64::NEG_INFINITY; L],
             dist_peak: [0.0; L],
@@ -161,15 +264,21 @@ impl<const L: usize> MetricLanes<L> {
         for i in 0..L {
             e[i] = position_m[i] - reference_m;
         }
+        let k = self.n;
         self.n += 1;
         for i in 0..L {
             self.sum_e2[i] += e[i] * e[i];
             self.max_e[i] = self.max_e[i].max(e[i].abs());
         }
+        // `|e_k − e_{k−1}|`, 0 at the first sample (the reversal roughness).
+        let mut de = [0.0; L];
         if let Some((t_prev, pe, pu)) = self.prev {
             let dt = time_s - t_prev;
             for i in 0..L {
                 self.iae[i] += iae_step(pe[i], e[i].abs(), dt);
+            }
+            for i in 0..L {
+                de[i] = (e[i] - pe[i]).abs();
             }
             if needs.error_integrals {
                 for i in 0..L {
@@ -239,6 +348,20 @@ impl<const L: usize> MetricLanes<L> {
                 self.recover.push(i, after, time_s, ae >= tolerance);
             }
         }
+        if let (Some((start, end)), Some(f)) = (self.phase, self.shared.sinusoid_frequency_hz) {
+            if time_s >= start && time_s < end {
+                let (sn, cs) = (2.0 * PI * f * time_s).sin_cos();
+                for i in 0..L {
+                    self.dft_y[i].0 += position_m[i] * cs;
+                    self.dft_y[i].1 -= position_m[i] * sn;
+                }
+                self.dft_r.0 += reference_m * cs;
+                self.dft_r.1 -= reference_m * sn;
+            }
+        }
+        if needs.reversal_roughness {
+            self.roughness.push(k, reference_velocity_m_s, &de);
+        }
         self.prev = Some((time_s, e, *control));
     }
 
@@ -287,6 +410,9 @@ impl<const L: usize> MetricLanes<L> {
         acc.ss_n = self.ss_n;
         acc.ext_max = self.ext_max[lane];
         acc.ret_max = self.ret_max[lane];
+        acc.dft_y = self.dft_y[lane];
+        acc.dft_r = self.dft_r;
+        self.roughness.fill(lane, &mut acc);
         acc.settle = self.settle.lane(lane);
         acc.dev_max = self.dev_max[lane];
         acc.dist_peak = self.dist_peak[lane];
@@ -314,15 +440,16 @@ mod tests {
 
     /// Every lane's metrics equal a scalar accumulator's fed the same samples, bit for bit
     /// (`Debug` of `Metrics`: shortest round-trip digits, the sign of zero), for every subset of
-    /// the lane groups, a tracking and a step reference, a load event at its own instant in
-    /// each lane (none in one), over samples with control outputs that are zero, NaN or change
-    /// sign, reference velocities of both signs and zero, NaN positions, errors that leave and
-    /// re-enter the bands, and the steady-state window.
+    /// the optional groups, a tracking reference (with its phase-lag window) and a step, a load
+    /// event at its own instant in each lane (none in one, one after the end), over samples
+    /// with control outputs that are zero, NaN or change sign, reference velocities of both
+    /// signs and zero (reversals close together and farther apart than the roughness window),
+    /// NaN positions, errors that leave and re-enter the bands, and the steady-state window.
     #[test]
     fn lanes_equal_scalar_accumulators_for_every_subset_of_their_groups() {
         let (duration, dt) = (0.2, 1e-3);
         for step in [None, Some((0.02, 0.0, 0.01))] {
-            for mask in 0..64u8 {
+            for mask in 0..=255u8 {
                 let needs = MetricNeeds {
                     error_integrals: mask & 1 != 0,
                     control: mask & 2 != 0,
@@ -330,7 +457,8 @@ mod tests {
                     direction: mask & 8 != 0,
                     settling: mask & 16 != 0,
                     disturbance: mask & 32 != 0,
-                    ..MetricNeeds::CORE
+                    phase_lag: mask & 64 != 0,
+                    reversal_roughness: mask & 128 != 0,
                 };
                 check(needs, step, duration, dt);
             }
@@ -343,6 +471,9 @@ mod tests {
             let mut cfg = MetricsConfig::new(duration, dt);
             cfg.needs = needs;
             cfg.step = step;
+            // A sinusoid of two periods in the run (the phase lag), for the tracking reference.
+            cfg.sinusoid_frequency_hz = step.is_none().then_some(10.0);
+            cfg.phase_skip_s = 0.05;
             // Load events at sample instants (the `>=` of the window), lane 1's before the
             // step (no settling sample: no overshoot), lane 3 without one, lane 4's after the
             // end (no disturbance sample).
@@ -369,12 +500,22 @@ mod tests {
                         r1
                     }
                 }
-                None => 0.01 * (20.0 * t).sin(),
+                None => 0.01 * (2.0 * PI * 10.0 * t).sin(),
             };
-            let rv = match k % 7 {
-                0 => 0.0,
-                1..=3 => 0.2 * (20.0 * t).cos(),
-                _ => -0.1 * rng.next().abs(),
+            // Reference velocities of both signs and zero: reversals every few samples in
+            // the first half, then every 50 (more than twice the roughness window apart).
+            let rv = if k < samples / 2 {
+                match k % 7 {
+                    0 => 0.0,
+                    1..=3 => 0.2 * (20.0 * t).cos(),
+                    _ => -0.1 * rng.next().abs(),
+                }
+            } else if k % 9 == 0 {
+                0.0
+            } else if (k / 50) % 2 == 0 {
+                0.1
+            } else {
+                -0.1
             };
             let mut y = [0.0; L];
             let mut u = [0.0; L];
@@ -412,6 +553,13 @@ mod tests {
             }
         }
         let (mut settled, mut recovered) = (0, 0);
+        let cases = scalar[0].finish();
+        if needs.phase_lag && step.is_none() {
+            assert!(cases.phase_lag_deg.is_some());
+        }
+        if needs.reversal_roughness {
+            assert!(cases.reversal_roughness_m_per_s.is_some_and(|r| r > 0.0));
+        }
         for i in 0..L {
             let got = lanes.accumulator(i, configs[i]).finish();
             let want = scalar[i].finish();
@@ -444,27 +592,11 @@ mod tests {
         }
     }
 
-    /// What the lanes do not share, or a group without a lane form, leaves the batch to the
-    /// records.
+    /// What the lanes do not share leaves the batch to the records.
     #[test]
-    fn other_groups_and_differing_configurations_are_refused() {
-        let mut cfg = MetricsConfig::new(1.0, 1e-3);
-        cfg.needs = LANE_GROUPS;
+    fn differing_configurations_are_refused() {
+        let cfg = MetricsConfig::new(1.0, 1e-3);
         assert!(MetricLanes::<4>::try_new(&[cfg, cfg]).is_some());
-        for needs in [
-            MetricNeeds::ALL,
-            MetricNeeds {
-                phase_lag: true,
-                ..MetricNeeds::CORE
-            },
-            MetricNeeds {
-                reversal_roughness: true,
-                ..LANE_GROUPS
-            },
-        ] {
-            let c = MetricsConfig { needs, ..cfg };
-            assert!(MetricLanes::<4>::try_new(&[c]).is_none());
-        }
         let others = [
             MetricsConfig {
                 duration_s: 2.0,
@@ -484,6 +616,22 @@ mod tests {
             },
             MetricsConfig {
                 needs: MetricNeeds::CORE,
+                ..cfg
+            },
+            MetricsConfig {
+                sinusoid_frequency_hz: Some(1.0),
+                ..cfg
+            },
+            MetricsConfig {
+                phase_skip_s: 0.5,
+                ..cfg
+            },
+            MetricsConfig {
+                reversal_window_s: 0.01,
+                ..cfg
+            },
+            MetricsConfig {
+                sample_period_s: 2e-3,
                 ..cfg
             },
         ];
