@@ -36,6 +36,7 @@ use std::f64::consts::PI;
 
 mod lanes;
 pub(crate) use lanes::MetricLanes;
+use lanes::RoughnessLanes;
 
 /// Which of the optional metric groups an accumulator computes.
 ///
@@ -264,15 +265,8 @@ pub struct MetricsAccumulator {
     phase_end: f64,
     dft_y: (f64, f64),
     dft_r: (f64, f64),
-    // reversal roughness
-    ring: Vec<(u64, f64)>,
-    ring_head: usize,
-    last_vel_sign: f64,
-    count_until: u64,
-    last_counted: Option<u64>,
-    rough_tv: f64,
-    rough_n: u64,
-    reversals: u64,
+    /// The reversal roughness (one lane of the batch's form).
+    roughness: RoughnessLanes<1>,
 }
 
 impl MetricsAccumulator {
@@ -330,14 +324,7 @@ impl MetricsAccumulator {
             phase_end,
             dft_y: (0.0, 0.0),
             dft_r: (0.0, 0.0),
-            ring: vec![(u64::MAX, 0.0); w],
-            ring_head: 0,
-            last_vel_sign: 0.0,
-            count_until: 0,
-            last_counted: None,
-            rough_tv: 0.0,
-            rough_n: 0,
-            reversals: 0,
+            roughness: RoughnessLanes::new(w),
         }
     }
 
@@ -434,7 +421,7 @@ impl MetricsAccumulator {
             }
         }
         if needs.reversal_roughness {
-            self.push_roughness(k, s.reference_velocity_m_s, de);
+            self.roughness.push(k, s.reference_velocity_m_s, &[de]);
         }
         self.prev = Some(*s);
     }
@@ -443,54 +430,6 @@ impl MetricsAccumulator {
         match self.cfg.step {
             Some((_, r0, r1)) => self.cfg.settling_fraction * (r1 - r0).abs(),
             None => self.cfg.tracking_band_m,
-        }
-    }
-
-    fn push_roughness(&mut self, k: u64, v: f64, de: f64) {
-        let w = self.ring.len() as u64;
-        let sign = if v > 0.0 {
-            1.0
-        } else if v < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        let reversal = sign != 0.0 && self.last_vel_sign != 0.0 && sign != self.last_vel_sign;
-        if sign != 0.0 {
-            self.last_vel_sign = sign;
-        }
-        if reversal {
-            self.reversals += 1;
-            // The past window: ring entries newer than what was already counted.
-            for &(idx, d) in &self.ring {
-                if idx != u64::MAX && idx + w >= k && self.last_counted.is_none_or(|c| idx > c) {
-                    self.rough_tv += d;
-                    self.rough_n += 1;
-                }
-            }
-            if let Some(max_idx) = self
-                .ring
-                .iter()
-                .filter(|e| e.0 != u64::MAX)
-                .map(|e| e.0)
-                .max()
-            {
-                self.last_counted = Some(self.last_counted.map_or(max_idx, |c| c.max(max_idx)));
-            }
-            self.count_until = k + w;
-        }
-        if self.reversals > 0 && k <= self.count_until && self.last_counted.is_none_or(|c| k > c) {
-            self.rough_tv += de;
-            self.rough_n += 1;
-            self.last_counted = Some(k);
-        }
-        if w > 0 {
-            self.ring[self.ring_head] = (k, de);
-            // `(head + 1) % len` without the integer division.
-            self.ring_head += 1;
-            if self.ring_head == self.ring.len() {
-                self.ring_head = 0;
-            }
         }
     }
 
@@ -557,8 +496,7 @@ impl MetricsAccumulator {
                 _ => None,
             },
             phase_lag_deg,
-            reversal_roughness_m_per_s: (self.reversals > 0 && self.rough_n > 0)
-                .then(|| self.rough_tv / (self.rough_n as f64 * ts)),
+            reversal_roughness_m_per_s: self.roughness.per_second(0, ts),
         };
         Self::blank_skipped(m, cfg.needs)
     }

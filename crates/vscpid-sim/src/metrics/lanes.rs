@@ -45,11 +45,11 @@ impl<const L: usize> SettleLanes<L> {
     }
 }
 
-/// `MetricsAccumulator::push_roughness` of `L` lanes: the reversals, the window and which
-/// samples were counted depend only on the instants and the reference, so they are shared; the
-/// ring holds each lane's `|Δe|`.
+/// The reversal roughness of `L` lanes (the scalar accumulator's is one lane): the reversals,
+/// the window and which samples were counted depend only on the instants and the reference, so
+/// they are shared; the ring holds each lane's `|Δe|`.
 #[derive(Clone, Debug)]
-struct RoughnessLanes<const L: usize> {
+pub(super) struct RoughnessLanes<const L: usize> {
     ring: Vec<(u64, [f64; L])>,
     ring_head: usize,
     last_vel_sign: f64,
@@ -61,8 +61,9 @@ struct RoughnessLanes<const L: usize> {
 }
 
 impl<const L: usize> RoughnessLanes<L> {
-    /// A ring of `w` samples (the accumulator's size for the configuration).
-    fn new(w: usize) -> Self {
+    /// A ring of `w` samples (the reversal window in samples; 0 when the group is off). Allocates
+    /// the ring once.
+    pub(super) fn new(w: usize) -> Self {
         Self {
             ring: vec![(u64::MAX, [0.0; L]); w],
             ring_head: 0,
@@ -75,8 +76,8 @@ impl<const L: usize> RoughnessLanes<L> {
         }
     }
 
-    /// Sample `k` at reference velocity `v` with each lane's `|Δe|` `de`.
-    fn push(&mut self, k: u64, v: f64, de: &[f64; L]) {
+    /// Sample `k` at reference velocity `v` with each lane's `|Δe|` `de` (no allocation).
+    pub(super) fn push(&mut self, k: u64, v: f64, de: &[f64; L]) {
         let w = self.ring.len() as u64;
         let sign = if v > 0.0 {
             1.0
@@ -91,8 +92,7 @@ impl<const L: usize> RoughnessLanes<L> {
         }
         if reversal {
             self.reversals += 1;
-            // The past window: ring entries newer than what was already counted, in the
-            // accumulator's order.
+            // The past window: ring entries newer than what was already counted.
             for (idx, d) in &self.ring {
                 let idx = *idx;
                 if idx != u64::MAX && idx + w >= k && self.last_counted.is_none_or(|c| idx > c) {
@@ -122,6 +122,7 @@ impl<const L: usize> RoughnessLanes<L> {
         }
         if w > 0 {
             self.ring[self.ring_head] = (k, *de);
+            // `(head + 1) % len` without the integer division.
             self.ring_head += 1;
             if self.ring_head == self.ring.len() {
                 self.ring_head = 0;
@@ -129,11 +130,25 @@ impl<const L: usize> RoughnessLanes<L> {
         }
     }
 
-    /// What `MetricsAccumulator::finish` reads of lane `lane`'s roughness.
-    fn fill(&self, lane: usize, acc: &mut MetricsAccumulator) {
-        acc.rough_tv = self.rough_tv[lane];
-        acc.rough_n = self.rough_n;
-        acc.reversals = self.reversals;
+    /// Lane `lane`'s error variation per second (m/s) with sample period `ts`, `None` before
+    /// any reversal or counted sample.
+    pub(super) fn per_second(&self, lane: usize, ts: f64) -> Option<f64> {
+        (self.reversals > 0 && self.rough_n > 0)
+            .then(|| self.rough_tv[lane] / (self.rough_n as f64 * ts))
+    }
+
+    /// Lane `lane` alone, as the scalar accumulator's (allocates its ring).
+    fn lane(&self, lane: usize) -> RoughnessLanes<1> {
+        RoughnessLanes {
+            ring: self.ring.iter().map(|(k, d)| (*k, [d[lane]])).collect(),
+            ring_head: self.ring_head,
+            last_vel_sign: self.last_vel_sign,
+            count_until: self.count_until,
+            last_counted: self.last_counted,
+            rough_tv: [self.rough_tv[lane]],
+            rough_n: self.rough_n,
+            reversals: self.reversals,
+        }
     }
 }
 
@@ -239,7 +254,7 @@ impl<const L: usize> MetricLanes<L> {
             phase,
             dft_y: [(0.0, 0.0); L],
             dft_r: (0.0, 0.0),
-            roughness: RoughnessLanes::new(scalar.ring.len()),
+            roughness: RoughnessLanes::new(scalar.roughness.ring.len()),
             settle: SettleLanes::new(),
             dev_max: [f64::NEG_INFINITY; L],
             dist_peak: [0.0; L],
@@ -412,7 +427,7 @@ impl<const L: usize> MetricLanes<L> {
         acc.ret_max = self.ret_max[lane];
         acc.dft_y = self.dft_y[lane];
         acc.dft_r = self.dft_r;
-        self.roughness.fill(lane, &mut acc);
+        acc.roughness = self.roughness.lane(lane);
         acc.settle = self.settle.lane(lane);
         acc.dev_max = self.dev_max[lane];
         acc.dist_peak = self.dist_peak[lane];
