@@ -440,6 +440,7 @@ impl<const L: usize> MetricLanes<L> {
 mod tests {
     use super::*;
     use crate::metrics::MetricsSample;
+    use proptest::prelude::*;
 
     /// A small deterministic generator (xorshift64*), uniform in `[-1, 1)`.
     struct Rng(u64);
@@ -604,6 +605,88 @@ mod tests {
                 recovered > 0 && recovered < L,
                 "{recovered} of {L} lanes recovered"
             );
+        }
+    }
+
+    /// A value of an error or a control: mostly small, with zeros of both signs and NaN.
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            8 => -2e-3..2e-3f64,
+            2 => -5e-5..5e-5f64,
+            1 => Just(0.0),
+            1 => Just(-0.0),
+            1 => Just(f64::NAN),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+
+        /// On random sample streams (errors and controls per lane, reference velocities with
+        /// reversals and zeros), random subsets of the optional groups, a tracking reference
+        /// with its phase window or a random step, and a random load event per lane (or none):
+        /// every lane's metrics are its scalar accumulator's, bit for bit.
+        #[test]
+        fn lanes_equal_scalar_accumulators_on_random_streams(
+            mask in 0u8..=255,
+            step in prop::option::of((0.0..0.06f64, -0.01..0.01f64, -0.01..0.01f64)),
+            events in prop::array::uniform4(prop::option::of(0u64..130)),
+            stream in prop::collection::vec(
+                (
+                    prop_oneof![2 => Just(0.0), 5 => -0.3..0.3f64],
+                    prop::array::uniform4((value(), value())),
+                ),
+                1..130,
+            ),
+        ) {
+            const L: usize = 4;
+            let dt = 1e-3;
+            let duration = (stream.len() - 1) as f64 * dt;
+            let needs = MetricNeeds {
+                error_integrals: mask & 1 != 0,
+                control: mask & 2 != 0,
+                steady_state: mask & 4 != 0,
+                direction: mask & 8 != 0,
+                settling: mask & 16 != 0,
+                disturbance: mask & 32 != 0,
+                phase_lag: mask & 64 != 0,
+                reversal_roughness: mask & 128 != 0,
+            };
+            let configs: [MetricsConfig; L] = core::array::from_fn(|i| {
+                let mut cfg = MetricsConfig::new(duration, dt);
+                cfg.needs = needs;
+                cfg.step = step;
+                cfg.sinusoid_frequency_hz = step.is_none().then_some(50.0);
+                cfg.reversal_window_s = 0.01;
+                cfg.disturbance_time_s = events[i].map(|k| k as f64 * dt);
+                cfg
+            });
+            let mut lanes = MetricLanes::<L>::try_new(&configs).expect("shared configuration");
+            let mut scalar = configs.map(MetricsAccumulator::new);
+            for (k, (rv, lanes_in)) in stream.iter().enumerate() {
+                let t = k as f64 * dt;
+                let r = match step {
+                    Some((t0, r0, r1)) => if t < t0 { r0 } else { r1 },
+                    None => 0.01 * (2.0 * PI * 50.0 * t).sin(),
+                };
+                let y: [f64; L] = core::array::from_fn(|i| r + lanes_in[i].0);
+                let u: [f64; L] = core::array::from_fn(|i| 1e3 * lanes_in[i].1);
+                lanes.push(t, &y, r, *rv, &u);
+                for i in 0..L {
+                    scalar[i].push(&MetricsSample {
+                        time_s: t,
+                        reference_m: r,
+                        reference_velocity_m_s: *rv,
+                        position_m: y[i],
+                        control: u[i],
+                    });
+                }
+            }
+            for i in 0..L {
+                let got = lanes.accumulator(i, configs[i]).finish();
+                let want = scalar[i].finish();
+                prop_assert_eq!(format!("{:?}", got), format!("{:?}", want), "lane {}", i);
+            }
         }
     }
 
