@@ -454,6 +454,42 @@ mod tests {
         }
     }
 
+    /// The optional groups of bit `0..8` of `mask` (`error_integrals` … `reversal_roughness`).
+    fn needs_of(mask: u8) -> MetricNeeds {
+        MetricNeeds {
+            error_integrals: mask & 1 != 0,
+            control: mask & 2 != 0,
+            steady_state: mask & 4 != 0,
+            direction: mask & 8 != 0,
+            settling: mask & 16 != 0,
+            disturbance: mask & 32 != 0,
+            phase_lag: mask & 64 != 0,
+            reversal_roughness: mask & 128 != 0,
+        }
+    }
+
+    /// One sample at `t` into the lanes and into each lane's scalar accumulator: positions `y`,
+    /// the reference's position and velocity, controls `u`.
+    fn push_both<const L: usize>(
+        lanes: &mut MetricLanes<L>,
+        scalar: &mut [MetricsAccumulator; L],
+        t: f64,
+        y: &[f64; L],
+        (r, rv): (f64, f64),
+        u: &[f64; L],
+    ) {
+        lanes.push(t, y, r, rv, u);
+        for (i, acc) in scalar.iter_mut().enumerate() {
+            acc.push(&MetricsSample {
+                time_s: t,
+                reference_m: r,
+                reference_velocity_m_s: rv,
+                position_m: y[i],
+                control: u[i],
+            });
+        }
+    }
+
     /// Every lane's metrics equal a scalar accumulator's fed the same samples, bit for bit
     /// (`Debug` of `Metrics`: shortest round-trip digits, the sign of zero), for every subset of
     /// the optional groups, a tracking reference (with its phase-lag window) and a step, a load
@@ -466,17 +502,7 @@ mod tests {
         let (duration, dt) = (0.2, 1e-3);
         for step in [None, Some((0.02, 0.0, 0.01))] {
             for mask in 0..=255u8 {
-                let needs = MetricNeeds {
-                    error_integrals: mask & 1 != 0,
-                    control: mask & 2 != 0,
-                    steady_state: mask & 4 != 0,
-                    direction: mask & 8 != 0,
-                    settling: mask & 16 != 0,
-                    disturbance: mask & 32 != 0,
-                    phase_lag: mask & 64 != 0,
-                    reversal_roughness: mask & 128 != 0,
-                };
-                check(needs, step, duration, dt);
+                check(needs_of(mask), step, duration, dt);
             }
         }
     }
@@ -557,16 +583,7 @@ mod tests {
                 // settling window.
                 y[0] += 5e-3;
             }
-            lanes.push(t, &y, r, rv, &u);
-            for i in 0..L {
-                scalar[i].push(&MetricsSample {
-                    time_s: t,
-                    reference_m: r,
-                    reference_velocity_m_s: rv,
-                    position_m: y[i],
-                    control: u[i],
-                });
-            }
+            push_both(&mut lanes, &mut scalar, t, &y, (r, rv), &u);
         }
         let (mut settled, mut recovered) = (0, 0);
         let cases = scalar[0].finish();
@@ -642,16 +659,7 @@ mod tests {
             const L: usize = 4;
             let dt = 1e-3;
             let duration = (stream.len() - 1) as f64 * dt;
-            let needs = MetricNeeds {
-                error_integrals: mask & 1 != 0,
-                control: mask & 2 != 0,
-                steady_state: mask & 4 != 0,
-                direction: mask & 8 != 0,
-                settling: mask & 16 != 0,
-                disturbance: mask & 32 != 0,
-                phase_lag: mask & 64 != 0,
-                reversal_roughness: mask & 128 != 0,
-            };
+            let needs = needs_of(mask);
             let configs: [MetricsConfig; L] = core::array::from_fn(|i| {
                 let mut cfg = MetricsConfig::new(duration, dt);
                 cfg.needs = needs;
@@ -671,16 +679,7 @@ mod tests {
                 };
                 let y: [f64; L] = core::array::from_fn(|i| r + lanes_in[i].0);
                 let u: [f64; L] = core::array::from_fn(|i| 1e3 * lanes_in[i].1);
-                lanes.push(t, &y, r, *rv, &u);
-                for i in 0..L {
-                    scalar[i].push(&MetricsSample {
-                        time_s: t,
-                        reference_m: r,
-                        reference_velocity_m_s: *rv,
-                        position_m: y[i],
-                        control: u[i],
-                    });
-                }
+                push_both(&mut lanes, &mut scalar, t, &y, (r, *rv), &u);
             }
             for i in 0..L {
                 let got = lanes.accumulator(i, configs[i]).finish();
