@@ -169,6 +169,8 @@ pub(crate) struct MetricLanes<const L: usize> {
     /// The configuration the lanes share (their step, bands), and each lane's load event.
     shared: MetricsConfig,
     disturbance_time_s: [Option<f64>; L],
+    /// The recovery band (m): `MetricsAccumulator::tolerance` of the shared configuration.
+    recovery_tolerance_m: f64,
     n: u64,
     sum_e2: [f64; L],
     max_e: [f64; L],
@@ -233,6 +235,7 @@ impl<const L: usize> MetricLanes<L> {
             needs,
             steady_from_s: 0.9 * first.duration_s - 1e-12,
             shared: first,
+            recovery_tolerance_m: scalar.tolerance(),
             disturbance_time_s: core::array::from_fn(|i| {
                 configs.get(i).unwrap_or(&first).disturbance_time_s
             }),
@@ -292,8 +295,10 @@ impl<const L: usize> MetricLanes<L> {
             for i in 0..L {
                 self.iae[i] += iae_step(pe[i], e[i].abs(), dt);
             }
-            for i in 0..L {
-                de[i] = (e[i] - pe[i]).abs();
+            if needs.reversal_roughness {
+                for i in 0..L {
+                    de[i] = (e[i] - pe[i]).abs();
+                }
             }
             if needs.error_integrals {
                 for i in 0..L {
@@ -349,12 +354,7 @@ impl<const L: usize> MetricLanes<L> {
             self.push_settling(time_s, position_m, &e);
         }
         if needs.disturbance {
-            // `MetricsAccumulator::tolerance`.
-            let cfg = &self.shared;
-            let tolerance = match cfg.step {
-                Some((_, r0, r1)) => cfg.settling_fraction * (r1 - r0).abs(),
-                None => cfg.tracking_band_m,
-            };
+            let tolerance = self.recovery_tolerance_m;
             for i in 0..L {
                 let after = self.disturbance_time_s[i].is_some_and(|td| time_s >= td);
                 let ae = e[i].abs();
