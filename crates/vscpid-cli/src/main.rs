@@ -66,6 +66,12 @@ enum Command {
     Merge(commands::merge::Args),
     /// Tune the VSCPID gains for a metric subject to Theorem 1.
     Tune(commands::tune::Args),
+    /// Estimate plant parameters from measured records, with intervals and an identifiability report.
+    #[command(long_about = commands::identify::LONG_ABOUT)]
+    Identify(commands::identify::Args),
+    /// Write an excitation signal for identification and the plant's simulated response to it.
+    #[command(long_about = commands::excite::LONG_ABOUT)]
+    Excite(commands::excite::Args),
     /// Write an FMI 2.0 Co-Simulation FMU of a scenario's plant, controller or closed loop.
     #[command(long_about = commands::fmu::LONG_ABOUT)]
     Fmu(commands::fmu::Args),
@@ -87,6 +93,8 @@ fn main() -> ExitCode {
         Command::Merge(args) => commands::merge::execute(&ctx, &args),
         Command::Tune(args) => commands::tune::execute(&ctx, &args),
         Command::Fmu(args) => commands::fmu::execute(&ctx, &args),
+        Command::Identify(args) => commands::identify::execute(&ctx, &args),
+        Command::Excite(args) => commands::excite::execute(&ctx, &args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

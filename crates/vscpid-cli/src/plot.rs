@@ -418,6 +418,69 @@ pub fn verdict_grid(
     Ok(svg)
 }
 
+/// Measured against simulated signals of one record, one panel per signal: `panels` holds the
+/// panel's y label, its scale to the plotted unit, the measured and the simulated values.
+pub fn measured_vs_model(
+    title: &str,
+    time_s: &[f64],
+    panels: &[(String, f64, &[f64], &[f64])],
+) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let n = panels.len().max(1);
+        let root = SVGBackend::with_string(&mut svg, (PANEL_W, PANEL_H * n as u32 + 40))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root.titled(title, ("sans-serif", 18)).map_err(err)?;
+        let areas = root.split_evenly((n, 1));
+        let t0 = time_s.first().copied().unwrap_or(0.0);
+        let t1 = time_s.last().copied().unwrap_or(1.0).max(t0 + 1e-9);
+        for ((label, scale, measured, model), area) in panels.iter().zip(areas.iter()) {
+            let m: Vec<f64> = measured.iter().map(|v| v * scale).collect();
+            let s: Vec<f64> = model.iter().map(|v| v * scale).collect();
+            let lo = m.iter().chain(&s).fold(f64::INFINITY, |a, v| a.min(*v));
+            let hi = m.iter().chain(&s).fold(f64::NEG_INFINITY, |a, v| a.max(*v));
+            let ((lo, hi), _) = axis((lo, hi));
+            let mut chart = ChartBuilder::on(area)
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(70)
+                .build_cartesian_2d(t0..t1, lo..hi)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc(label.as_str())
+                .draw()
+                .map_err(err)?;
+            chart
+                .draw_series(LineSeries::new(
+                    decimate(time_s, &m, MAX_POINTS),
+                    RGBColor(150, 150, 150).stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("measured")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(150, 150, 150)));
+            chart
+                .draw_series(LineSeries::new(
+                    decimate(time_s, &s, MAX_POINTS),
+                    COLORS[0].stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("model")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], COLORS[0]));
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,9 @@
 pub mod bench;
 pub mod claims;
 mod common;
+pub mod excite;
 pub mod fmu;
+pub mod identify;
 pub mod merge;
 pub mod montecarlo;
 pub mod reproduce;
