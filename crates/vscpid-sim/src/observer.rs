@@ -287,7 +287,7 @@ impl<W: Write> Observer for CsvWriter<W> {
         if self.error.is_some() {
             return;
         }
-        if sample.step % self.every == 0 {
+        if sample.step.is_multiple_of(self.every) {
             self.skipped = None;
             if let Err(e) = self.write_row(sample) {
                 self.error = Some(e);

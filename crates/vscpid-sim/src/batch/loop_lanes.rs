@@ -240,12 +240,12 @@ mod tests {
                     truth[i].position_m = f64::NAN;
                 }
                 // Sign changes, and zeros that keep the last sign (the zero crossings).
-                out.u[i] = if (k + i as u64) % 6 == 0 {
+                out.u[i] = if (k + i as u64).is_multiple_of(6) {
                     0.0
                 } else {
                     5.0 * (50.0 * t - i as f64).cos()
                 };
-                out.saturated[i] = (k + i as u64) % 5 == 0;
+                out.saturated[i] = (k + i as u64).is_multiple_of(5);
                 if i == 1 && (k == 9 || k == 30) {
                     out.fault[i] = Fault::NonFiniteInput;
                 }

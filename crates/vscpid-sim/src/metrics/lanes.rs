@@ -564,7 +564,7 @@ mod tests {
             for i in 0..L {
                 // Errors below the bands (1e-4 m, 2 % of 1 cm) with bursts out of them.
                 // Lane 4 never inside them (an offset of 2 mm).
-                let burst = (k / 20 + i as u64) % 3 == 0;
+                let burst = (k / 20 + i as u64).is_multiple_of(3);
                 let scale = if burst { 1e-3 } else { 5e-5 };
                 let offset = if i == 4 { 2e-3 } else { 0.0 };
                 y[i] = r + offset + scale * rng.next();
