@@ -3,9 +3,7 @@
 //! Commands live one per module under `commands/`; this file only parses the command line and
 //! reports errors (on stderr, with a non-zero exit code).
 
-mod atomic;
 mod commands;
-mod outdir;
 mod plot;
 mod progress;
 mod report;
@@ -74,7 +72,7 @@ enum Command {
 fn main() -> ExitCode {
     stdout::install_panic_hook();
     let cli = Cli::parse();
-    atomic::set_durable(cli.fsync);
+    vscpid_output::set_durable(cli.fsync);
     let ctx = commands::Context { quiet: cli.quiet };
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(&ctx, &args),

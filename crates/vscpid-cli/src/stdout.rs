@@ -39,6 +39,20 @@ pub fn write(text: &str) -> anyhow::Result<()> {
     out.flush().map_err(failure)
 }
 
+/// Writes `text` to stdout, then finishes the output folder `folder` (marks it complete), so
+/// that a folder is complete only when the command exits 0: a failed write leaves it
+/// `complete = false` (the folder is dropped unfinished) and is the command's error; a closed
+/// pipe, after which the command exits 0, still finishes it.
+pub fn write_then_finish(text: &str, folder: vscpid_output::OutputDir) -> anyhow::Result<()> {
+    match write(text) {
+        Err(e) if !is_closed(&e) => Err(e),
+        printed => {
+            folder.finish()?;
+            printed
+        }
+    }
+}
+
 /// Whether `err` (or one of its causes) is [`StdoutClosed`].
 pub fn is_closed(err: &anyhow::Error) -> bool {
     err.chain().any(|c| c.is::<StdoutClosed>())

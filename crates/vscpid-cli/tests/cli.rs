@@ -46,8 +46,9 @@ fn hidden_files(dir: &Path) -> Vec<String> {
     fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        // The folder's manifest is the one hidden file vscpid keeps (docs/reliability.md).
-        .filter(|n| n.starts_with('.') && n != ".vscpid-manifest.toml")
+        // The folder's manifest and lock file are the hidden files vscpid keeps
+        // (docs/reliability.md).
+        .filter(|n| n.starts_with('.') && n != ".vscpid-manifest.toml" && n != ".vscpid-lock")
         .collect()
 }
 

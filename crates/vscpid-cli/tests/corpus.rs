@@ -187,7 +187,8 @@ fn run_bounded(args: &[&str], secs: u64) -> (Option<i32>, String) {
     (out.code, out.stderr)
 }
 
-/// Every name under `dir` (recursively, relative, `/`-separated), the manifest excepted.
+/// Every name under `dir` (recursively, relative, `/`-separated), the manifest and the lock
+/// file excepted.
 fn files_under(dir: &Path, rel: &str, out: &mut Vec<String>) {
     for e in fs::read_dir(dir).unwrap() {
         let e = e.unwrap();
@@ -199,7 +200,7 @@ fn files_under(dir: &Path, rel: &str, out: &mut Vec<String>) {
         };
         if e.file_type().unwrap().is_dir() {
             files_under(&e.path(), &r, out);
-        } else if r != ".vscpid-manifest.toml" {
+        } else if r != ".vscpid-manifest.toml" && r != ".vscpid-lock" {
             out.push(r);
         }
     }

@@ -289,7 +289,7 @@ fn output_folders_hold_one_runs_results() {
     let mut present: Vec<String> = fs::read_dir(&d)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != ".vscpid-manifest.toml")
+        .filter(|n| n != ".vscpid-manifest.toml" && n != ".vscpid-lock")
         .collect();
     present.sort();
     assert_eq!(listed, present);

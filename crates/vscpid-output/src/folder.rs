@@ -64,7 +64,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File, OpenOptions, TryLockError};
-use std::io::{Read as _, Write as _};
+use std::io::{Read as _, Seek as _, SeekFrom, Write as _};
 use std::path::{Component, Path, PathBuf};
 use std::sync::Mutex;
 
@@ -295,6 +295,26 @@ fn previous_files(dir: &Path) -> Result<Vec<String>, OutputError> {
     })
 }
 
+/// The process id the holder of the lock `file` wrote into it. The holder writes it just after
+/// taking the lock, so an empty file is read again for a moment; `None` when it stays empty.
+fn holder_pid(file: &File) -> Option<u32> {
+    for _ in 0..20 {
+        let mut text = String::new();
+        let mut f = file;
+        let read = f
+            .seek(SeekFrom::Start(0))
+            .and_then(|_| f.take(256).read_to_string(&mut text));
+        let pid = read
+            .ok()
+            .and_then(|_| text.trim().strip_prefix("pid = ")?.parse().ok());
+        if pid.is_some() {
+            return pid;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    None
+}
+
 /// Opens and locks `dir`'s lock file; [`OutputError::Busy`] when another writer holds it.
 fn lock(dir: &Path) -> Result<File, OutputError> {
     let path = dir.join(LOCK);
@@ -309,15 +329,9 @@ fn lock(dir: &Path) -> Result<File, OutputError> {
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {
-            let mut text = String::new();
-            let _ = (&file).take(256).read_to_string(&mut text);
-            let pid = text
-                .trim()
-                .strip_prefix("pid = ")
-                .and_then(|p| p.parse().ok());
             return Err(OutputError::Busy {
                 path: dir.to_path_buf(),
-                pid,
+                pid: holder_pid(&file),
             });
         }
         Err(TryLockError::Error(e)) => return Err(OutputError::io("cannot lock", &path, e)),

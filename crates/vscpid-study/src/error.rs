@@ -66,17 +66,11 @@ pub enum StudyError {
         /// Per controller, the reasons with their counts.
         reasons: String,
     },
-    /// An output path exists and is not a regular file.
-    #[error(
-        "refusing to write {path}: it exists and is a {kind}, not a regular file (vscpid only \
-         creates or replaces regular files; remove it or choose another path)"
-    )]
-    SpecialFile {
-        /// The output path.
-        path: PathBuf,
-        /// What it is, e.g. "fifo (named pipe)".
-        kind: &'static str,
-    },
+    /// Writing the output folder failed or was refused (a special file under an output name,
+    /// a foreign non-empty folder, a folder another writer holds, ...): vscpid's one writer's
+    /// error, with its message.
+    #[error(transparent)]
+    Output(#[from] vscpid_output::OutputError),
     /// Plotting failed.
     #[error("plot {path}: {message}")]
     Plot {

@@ -7,7 +7,8 @@
 //!   key, the value and the allowed range;
 //! * [`sampling`]: per-run samples that depend only on `(seed, run index)`;
 //! * [`exec`]: chunked parallel execution on an own rayon pool, streaming rows in index order;
-//! * [`runs`], [`manifest`], [`output`]: `runs.csv`, `study.toml`, shards and their merge;
+//! * [`runs`], [`manifest`], [`output`]: `runs.csv`, `study.toml`, shards and their merge, all
+//!   written through [`vscpid_output`] (atomic files, the folder's manifest and lock);
 //! * [`stats`], [`summary`], [`plot`]: mean, std, type-7 percentiles, worst case, pairwise win
 //!   rates, Wilcoxon signed-rank tests and ECDF plots.
 //!
@@ -34,6 +35,8 @@
 //!     assert!(m.ok == 0 || (m.mean.is_finite() && m.p05 <= m.p50 && m.p50 <= m.p95));
 //! }
 //! assert!(dir.join("runs.csv").is_file() && dir.join("study.toml").is_file());
+//! // The folder went through vscpid's one writer: its manifest says the run completed.
+//! assert!(vscpid_study::vscpid_output::Manifest::read(&dir)?.unwrap().complete);
 //! std::fs::remove_dir_all(&dir)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -55,8 +58,10 @@ pub mod tune;
 pub use error::StudyError;
 pub use exec::Evaluator;
 pub use manifest::{Manifest, Shard};
-pub use output::{merge, run_study, RunOptions};
+pub use output::{merge, run_study, run_study_in, MergePlan, RunOptions};
 pub use sampling::{Sample, Sampler};
 pub use spec::{split_scenario, Distribution, MonteCarloSpec};
 pub use summary::Summary;
+/// vscpid's one output writer, which every study folder goes through.
+pub use vscpid_output;
 pub use vscpid_plant::ScalingFactor;

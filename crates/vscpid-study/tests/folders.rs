@@ -5,6 +5,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use vscpid_study::runs::ControllerOutcome;
+use vscpid_study::vscpid_output::{self, OutputError};
 use vscpid_study::{
     merge, run_study, split_scenario, Evaluator, RunOptions, Sample, ScalingFactor, Shard,
     StudyError,
@@ -81,9 +82,18 @@ fn run(
     )
 }
 
+/// The study's files in `dir` with their bytes: the output writer's own manifest and lock
+/// (`.vscpid-…`, which name the command and its inputs) left out.
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = fs::read_dir(dir)
         .unwrap()
+        .filter(|e| {
+            !e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".vscpid-")
+        })
         .map(|e| {
             let e = e.unwrap();
             (
@@ -302,9 +312,15 @@ fn merge_names_the_shard_line_and_column_of_a_bad_cell_and_leaves_no_runs_csv() 
     );
     assert!(!out.join("runs.csv").exists());
     assert!(!out.join("study.toml").exists());
-    // Only the leftovers of nothing: no temporaries either.
-    let left: Vec<_> = fs::read_dir(&out).unwrap().collect();
-    assert!(left.is_empty(), "{left:?}");
+    // Only the output writer's manifest, saying incomplete, and its lock: no temporaries.
+    let mut left: Vec<String> = fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, [vscpid_output::LOCK, vscpid_output::MANIFEST]);
+    let m = vscpid_output::Manifest::read(&out).unwrap().unwrap();
+    assert!(!m.complete && m.files.is_empty(), "{m:?}");
 }
 
 /// Seeds and run counts beyond `i64::MAX` (TOML's integer range) are written, read back and
@@ -354,7 +370,7 @@ impl Evaluator for AllFail {
     fn evaluate(&self, s: &Sample) -> Vec<ControllerOutcome> {
         vec![
             Err("metric disturbance_peak is undefined for this scenario".into()),
-            if s.index % 2 == 0 {
+            if s.index.is_multiple_of(2) {
                 Err("left_position_bound: diverged: |y| reached 1e16 m".into())
             } else {
                 Err("metric disturbance_peak is undefined for this scenario".into())
@@ -404,25 +420,32 @@ fn a_study_without_a_valid_run_is_an_error_counting_the_reasons() {
     assert!(md.contains("pid: 2 of 200 runs failed (other: 2 ("), "{md}");
 }
 
-/// The study crate's writer refuses special files under an output name, like the CLI's.
+/// A study writes through vscpid's one writer, which refuses special files under an output
+/// name.
 #[cfg(unix)]
 #[test]
 fn study_output_refuses_special_files() {
     use std::os::unix::fs::FileTypeExt;
     let t = tempfile::tempdir().unwrap();
+    // A study folder whose runs.csv was replaced by a fifo.
+    run(t.path(), 4, 1, 1, Shard::WHOLE).unwrap();
     let fifo = t.path().join("runs.csv");
+    fs::remove_file(&fifo).unwrap();
     assert!(std::process::Command::new("mkfifo")
         .arg(&fifo)
         .status()
         .unwrap()
         .success());
     let e = run(t.path(), 4, 1, 1, Shard::WHOLE).unwrap_err();
-    assert!(matches!(e, StudyError::SpecialFile { .. }), "{e}");
+    assert!(
+        matches!(e, StudyError::Output(OutputError::SpecialFile { .. })),
+        "{e}"
+    );
     assert!(e.to_string().contains("fifo"), "{e}");
     assert!(fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
     let link = t.path().join("x.csv");
     std::os::unix::fs::symlink(t.path().join("nowhere"), &link).unwrap();
-    let e = vscpid_study::output::write_atomic(&link, b"x").unwrap_err();
+    let e = vscpid_output::write_bytes(&link, b"x").unwrap_err();
     assert!(e.to_string().contains("symbolic link"), "{e}");
     assert!(!t.path().join("nowhere").exists());
 }
@@ -453,4 +476,45 @@ fn a_bad_cell_read_for_a_summary_names_its_line_and_column() {
         col + 1
     );
     assert_eq!(e.to_string(), want);
+}
+
+/// A study refuses a non-empty folder it did not write and leaves the files there alone; a
+/// study folder is complete only when the study succeeded.
+#[test]
+fn a_study_refuses_a_foreign_folder_and_marks_its_own_complete() {
+    let t = tempfile::tempdir().unwrap();
+    fs::write(t.path().join("notes.txt"), b"mine").unwrap();
+    let e = run(t.path(), 4, 1, 1, Shard::WHOLE).unwrap_err();
+    assert!(
+        matches!(e, StudyError::Output(OutputError::ForeignFolder { .. })),
+        "{e}"
+    );
+    assert!(e.to_string().contains("notes.txt"), "{e}");
+    let left: Vec<_> = fs::read_dir(t.path()).unwrap().collect();
+    assert_eq!(left.len(), 1);
+    assert_eq!(fs::read(t.path().join("notes.txt")).unwrap(), b"mine");
+
+    let d = t.path().join("study");
+    run(&d, 4, 1, 1, Shard::WHOLE).unwrap();
+    let m = vscpid_output::Manifest::read(&d).unwrap().unwrap();
+    assert!(m.complete && m.command == "montecarlo", "{m:?}");
+    assert!(m.files.contains(&"runs.csv".to_string()) && m.sha256.contains_key("runs.csv"));
+    assert_eq!(
+        m.inputs.get("seed"),
+        Some(&vscpid_output::Input::Text("1".into()))
+    );
+}
+
+/// A shard folder whose run did not complete (its manifest says `complete = false`) is not
+/// merged.
+#[test]
+fn merge_refuses_an_incomplete_shard() {
+    let t = tempfile::tempdir().unwrap();
+    let parts = shards(&t.path().join("s"), 20, 2, 3);
+    let mut m = vscpid_output::Manifest::read(&parts[1]).unwrap().unwrap();
+    m.complete = false;
+    m.write(&parts[1]).unwrap();
+    let msg = merge_err(&parts, &t.path().join("out"));
+    assert!(msg.contains("complete = false"), "{msg}");
+    assert!(!t.path().join("out").exists());
 }

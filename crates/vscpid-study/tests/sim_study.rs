@@ -51,16 +51,20 @@ fn run_on(dir: &Path, model: &str, runs: u64, threads: usize, shard: Shard, batc
     .unwrap();
 }
 
+/// The study's file names in `dir` (the output writer's `.vscpid-…` manifest and lock, which
+/// name the command and its inputs, left out).
+fn study_files(dir: &Path) -> Vec<std::ffi::OsString> {
+    fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| !n.to_string_lossy().starts_with(".vscpid-"))
+        .collect()
+}
+
 fn same(a: &Path, b: &Path) {
-    let mut names: Vec<_> = fs::read_dir(a)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let mut names = study_files(a);
     names.sort();
-    let mut names_b: Vec<_> = fs::read_dir(b)
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let mut names_b = study_files(b);
     names_b.sort();
     assert_eq!(names, names_b);
     for n in names {

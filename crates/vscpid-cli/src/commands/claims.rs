@@ -8,7 +8,8 @@ use vscpid_paper::claim_map::{claim_map, planned_runs, Axis, ClaimMap, ClaimMapO
 use vscpid_paper::reproduce::MODELS;
 
 use super::Context;
-use crate::{atomic, plot, progress};
+use crate::{plot, progress};
+use vscpid_output::{self as output, Inputs};
 
 /// The long help of `vscpid claims` (`--help`).
 pub const LONG_ABOUT: &str = "The claim map: do the paper's six claims survive the choices it \
@@ -106,32 +107,35 @@ fn command_line(args: &Args) -> String {
 /// Runs the command.
 pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     let opts = options(args)?;
-    atomic::prepare_output_dir(&args.out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()
         .with_context(|| format!("cannot start {} worker threads", args.threads))?;
     let total = planned_runs(&opts)?;
+    let inputs = Inputs::new().with("command_line", command_line(args));
+    let folder = output::begin(&args.out, "claims", inputs)?;
     let bar = progress::bar(total as u64, "claims", ctx.quiet);
     let t0 = std::time::Instant::now();
     let map = pool.install(|| claim_map(&opts, &|| bar.inc(1)))?;
     bar.finish_and_clear();
     let elapsed = t0.elapsed().as_secs_f64();
 
-    atomic::write_with(&args.out.join("claims.csv"), |file| {
+    let csv_path = args.out.join("claims.csv");
+    output::write_with(&csv_path, |file| {
         let mut w = csv::Writer::from_writer(file);
         w.write_record(ClaimMap::csv_header())?;
         for row in map.csv_rows() {
             w.write_record(&row)?;
         }
         w.flush()?;
-        Ok(())
-    })?;
+        anyhow::Ok(())
+    })
+    .with_context(|| format!("cannot write {}", csv_path.display()))?;
 
     let mut figures = Vec::new();
     for &axis in &opts.axes {
         let file = format!("sweep_{axis}.svg");
-        atomic::write_bytes(&args.out.join(&file), sweep_figure(&map, axis)?.as_bytes())?;
+        output::write_bytes(&args.out.join(&file), sweep_figure(&map, axis)?.as_bytes())?;
         figures.push(file);
     }
     let mut md = map.summary_markdown(&command_line(args));
@@ -145,7 +149,7 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
             .collect::<Vec<_>>()
             .join("\n")
     );
-    atomic::write_bytes(&args.out.join("summary.md"), md.as_bytes())?;
+    output::write_bytes(&args.out.join("summary.md"), md.as_bytes())?;
     let best = map.search.as_ref().map_or("no search".to_string(), |s| {
         format!(
             "best found: {} of 12 hold ({})",
@@ -160,7 +164,7 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         map.default_result().score().holds,
         args.out.display()
     );
-    Ok(())
+    Ok(folder.finish()?)
 }
 
 /// The sweep figure of `axis`.

@@ -9,7 +9,8 @@ use vscpid_sim::metric_table::{metric_cells, METRIC_COLUMNS};
 use vscpid_sim::outcome::{ClassifiedRun, RunOutcome};
 use vscpid_sim::{CsvWriter, MetricNeeds, Observer, RunSummary, SampleRecord, Scenario};
 
-use crate::atomic::{self, AtomicFile};
+use vscpid_output::{self as output, AtomicFile};
+
 use crate::plot::{self, Trace};
 use crate::progress;
 use crate::report::{num, Block};
@@ -124,7 +125,7 @@ impl TraceObserver {
 
 impl Observer for TraceObserver {
     fn on_sample(&mut self, s: &SampleRecord) {
-        if s.step % self.stride != 0 {
+        if !s.step.is_multiple_of(self.stride) {
             return;
         }
         let t = &mut self.trace;
@@ -280,7 +281,7 @@ pub fn write_metrics_csv(
     key_names: &[&str],
     rows: &[(Vec<String>, &RunOutcome, Option<&RunSummary>)],
 ) -> Result<()> {
-    atomic::write_with(path, |file| {
+    output::write_with(path, |file| {
         let mut w = csv::Writer::from_writer(file);
         let mut header: Vec<&str> = key_names.to_vec();
         header.push("status");
@@ -302,6 +303,7 @@ pub fn write_metrics_csv(
         w.flush()?;
         Ok(())
     })
+    .with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn mm(v: f64) -> String {
@@ -389,7 +391,7 @@ pub fn failure_notes(runs: &[(&str, &str, &RunOutcome)]) -> Option<Block> {
 
 /// Writes one SVG into `dir` and returns its report block.
 pub fn figure(dir: &Path, file: &str, caption: &str, svg: String) -> Result<Block> {
-    atomic::write_bytes(&dir.join(file), svg.as_bytes())?;
+    output::write_bytes(&dir.join(file), svg.as_bytes())?;
     Ok(Block::Figure {
         caption: caption.to_string(),
         file: file.to_string(),

@@ -8,7 +8,6 @@ use vscpid_sim::scenario::PlantModelKind;
 
 use super::common;
 use super::Context;
-use crate::atomic;
 
 /// The long help of `vscpid fmu` (`--help`).
 pub const LONG_ABOUT: &str = "Write an FMI 2.0 Co-Simulation FMU (a zip: modelDescription.xml, \
@@ -65,7 +64,7 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    atomic::write_bytes(&args.out, &bytes)?;
+    vscpid_output::write_bytes(&args.out, &bytes)?;
     let what = match config.controller {
         Some(i) => format!(" with controller {}", config.scenario.controllers[i].name()),
         None => String::new(),

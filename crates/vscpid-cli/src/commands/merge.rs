@@ -25,38 +25,11 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
-    // Before the output folder is opened (which marks it incomplete): never a shard folder.
-    if let Ok(out) = std::fs::canonicalize(&args.out) {
-        if let Some(d) = args
-            .dirs
-            .iter()
-            .find(|d| std::fs::canonicalize(d).is_ok_and(|c| c == out))
-        {
-            anyhow::bail!(
-                "cannot merge: --out {} is one of the shard folders ({})",
-                args.out.display(),
-                d.display()
-            );
-        }
-    }
-    let folder = crate::outdir::begin(&args.out, "merge")?;
-    let result = vscpid_study::merge(&args.dirs, &args.out);
-    // The files the merge wrote (a merge without a valid run still writes its folder).
-    if let Some(m) = args
-        .dirs
-        .first()
-        .and_then(|d| std::fs::read_to_string(d.join("study.toml")).ok())
-        .and_then(|t| vscpid_study::Manifest::from_toml(&t, "study.toml").ok())
-    {
-        for f in vscpid_study::output::folder_files(&m.metrics) {
-            let p = args.out.join(f);
-            if p.is_file() {
-                folder.record(&p);
-            }
-        }
-    }
-    let summary = result?;
-    folder.finish()?;
+    // Every check of the shard folders (and that --out is none of them) before the output
+    // folder is opened, which marks it incomplete.
+    let plan = vscpid_study::MergePlan::new(&args.dirs, &args.out)?;
+    let folder = vscpid_output::begin(&args.out, "merge", plan.inputs())?;
+    let summary = plan.write(&folder)?;
     eprintln!(
         "merged {} shards, {} runs -> {}",
         args.dirs.len(),
@@ -66,5 +39,5 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
     for line in summary.failure_lines() {
         eprintln!("warning: {line}");
     }
-    crate::stdout::write(&summary.markdown_tables())
+    crate::stdout::write_then_finish(&summary.markdown_tables(), folder)
 }

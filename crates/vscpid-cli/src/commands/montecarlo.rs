@@ -4,18 +4,18 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
-use vscpid_study::output::folder_files;
+use vscpid_study::output::study_inputs;
 use vscpid_study::robustness::{robustness_verdict, RobustnessVerdict};
 use vscpid_study::sim::{
     parse_study_scenario, robustness_scenario_toml, SimEvaluator, StudyScenario,
 };
 use vscpid_study::summary::{file_stem, g};
-use vscpid_study::{run_study, RunOptions, Shard, Summary};
+use vscpid_study::{run_study_in, RunOptions, Shard, Summary};
 
 use super::Context;
-use crate::outdir::OutputDir;
 use crate::progress;
 use crate::report::Block;
+use vscpid_output::OutputDir;
 
 /// Arguments of `vscpid montecarlo`.
 #[derive(Debug, clap::Args)]
@@ -85,16 +85,10 @@ fn run(
 ) -> Result<Summary> {
     let ev = SimEvaluator::new(study.scenario.clone(), &study.montecarlo, options.seed)?
         .batched(batched);
-    crate::atomic::prepare_output_dir(out)?;
-    // The study writes its files itself; the folder's manifest lists them (also when the study
-    // fails after writing them, e.g. without a valid run).
-    let files: Vec<PathBuf> = folder_files(&vscpid_study::Evaluator::metrics(&ev))
-        .iter()
-        .map(|f| out.join(f))
-        .collect();
     let (first, end) = options.shard.range(options.runs);
     let pb = progress::bar(end - first, "montecarlo", ctx.quiet);
-    let summary = run_study(
+    let summary = run_study_in(
+        folder,
         out,
         &study.canonical,
         &study.montecarlo,
@@ -103,9 +97,6 @@ fn run(
         &|done| pb.set_position(done),
     );
     pb.finish_and_clear();
-    for f in files.iter().filter(|f| f.is_file()) {
-        folder.record(f);
-    }
     Ok(summary?)
 }
 
@@ -116,9 +107,10 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     let options = study.run_options(args.runs, args.seed, args.threads, shard)?;
     let runs = options.runs;
     let t0 = std::time::Instant::now();
-    let folder = crate::outdir::begin(&args.out, "montecarlo")?;
+    let inputs = study_inputs(&study.canonical, &options)
+        .with("scenario", args.scenario.display().to_string());
+    let folder = vscpid_output::begin(&args.out, "montecarlo", inputs)?;
     let summary = run(ctx, &study, options, &args.out, &folder, !args.scalar)?;
-    folder.finish()?;
     let (first, end) = shard.range(runs);
     eprintln!(
         "{} runs ({first}..{end} of {runs}) x {} controllers in {:.1} s -> {}",
@@ -134,7 +126,7 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     for line in summary.failure_lines() {
         eprintln!("warning: {line}");
     }
-    crate::stdout::write(&summary.markdown_tables())
+    crate::stdout::write_then_finish(&summary.markdown_tables(), folder)
 }
 
 /// Runs the built-in robustness study (`runs` runs, `seed`) into `dir` and returns the blocks of

@@ -9,10 +9,10 @@ use vscpid_paper::verdict::{ClaimOutcome, Verdict};
 
 use super::common::{self, TableRun};
 use super::Context;
-use crate::atomic;
 use crate::plot::Trace;
 use crate::progress;
 use crate::report::{self, Block, Report};
+use vscpid_output::{self as output, Inputs};
 
 /// The long help of `vscpid reproduce` (`--help`).
 pub const LONG_ABOUT: &str = "Reproduce the paper: the static (paper-static) and dynamic \
@@ -64,7 +64,13 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     } else {
         "reproduce"
     };
-    let folder = crate::outdir::begin(out, command)?;
+    let inputs = match args.robustness {
+        Some(runs) => Inputs::new()
+            .with("robustness_runs", runs.to_string())
+            .with("robustness_seed", args.robustness_seed.to_string()),
+        None => Inputs::new(),
+    };
+    let folder = output::begin(out, command, inputs)?;
 
     let bar = progress::bar(12, "reproduce", ctx.quiet);
     let (rep, traces) = reproduce_with(&Options::default(), |p: &PlannedRun| {
@@ -240,24 +246,24 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
          near reference-velocity reversals per second."
             .into(),
     ));
-    atomic::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
-    atomic::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
-    folder.finish()?;
+    output::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
+    output::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
 
+    let mut text = String::new();
     for (m, c) in MODELS.iter().zip(claims) {
         let model = m.id;
         let v: Vec<String> = c
             .iter()
             .map(|c| format!("{}: {}", c.number, c.verdict))
             .collect();
-        println!("{model:>10} model: {}", v.join(", "));
+        text += &format!("{model:>10} model: {}\n", v.join(", "));
     }
     let [h, p, n] = report::count_verdicts(claims.iter().flatten());
-    println!(
-        "{h} holds, {p} partly, {n} does not hold; wrote {}",
+    text += &format!(
+        "{h} holds, {p} partly, {n} does not hold; wrote {}\n",
         out.display()
     );
-    Ok(())
+    crate::stdout::write_then_finish(&text, folder)
 }
 
 /// "How robust are these verdicts?": a pointer to `vscpid claims` and a quick map (the default

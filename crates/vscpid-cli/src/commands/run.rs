@@ -8,8 +8,8 @@ use vscpid_paper::theorem1;
 
 use super::common::{self, file_stem, Job, TableRun};
 use super::Context;
-use crate::atomic;
 use crate::report::{Block, Report};
+use vscpid_output::{self as output, Inputs};
 
 /// The long help of `vscpid run` (`--help`).
 pub const LONG_ABOUT: &str =
@@ -52,7 +52,8 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/run").join(&stem));
     args.csv.check(&scenario)?;
-    let folder = crate::outdir::begin(&out, "run")?;
+    let inputs = Inputs::new().with("scenario", args.scenario.display().to_string());
+    let folder = output::begin(&out, "run", inputs)?;
 
     let jobs: Vec<Job> = scenario
         .controllers
@@ -127,13 +128,13 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     )?);
     report.push(Block::Heading(2, "Scenario".into()));
     report.push(Block::Pre(scenario.to_toml_string()));
-    atomic::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
-    atomic::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
+    output::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
+    output::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
 
+    let mut text = String::new();
     for r in &runs {
-        println!("{:>10}: {}", r.controller, r.status());
+        text += &format!("{:>10}: {}\n", r.controller, r.status());
     }
-    folder.finish()?;
-    println!("wrote {}", out.display());
-    Ok(())
+    text += &format!("wrote {}\n", out.display());
+    crate::stdout::write_then_finish(&text, folder)
 }

@@ -12,7 +12,6 @@ use vscpid_study::tune::{tune, TuneOptions, TuneTarget};
 
 use super::common::load_scenario;
 use super::Context;
-use crate::atomic;
 
 /// Arguments of `vscpid tune`.
 #[derive(Debug, clap::Args)]
@@ -74,7 +73,7 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
     // Check the output before the tuning runs: an unwritable path fails now, not after it.
     let out_file = match &args.write_scenario {
         Some(path) => Some(
-            atomic::AtomicFile::create(path)
+            vscpid_output::AtomicFile::create(path)
                 .with_context(|| format!("cannot write --write-scenario {}", path.display()))?,
         ),
         None => None,
