@@ -5,13 +5,13 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use vscpid_output::{AtomicFile, Inputs};
 use vscpid_paper::reproduce::{reproduce, reproduce_with, Options, EXPERIMENTS, MODELS};
 use vscpid_paper::{theorem1, PaperError, Theorem1};
 use vscpid_sim::CsvWriter;
 use vscpid_stability::{ConditionResult, DirectionReport, OperatingPoint};
-use vscpid_study::output::AtomicFile;
 
-use crate::errors::value_error;
+use crate::errors::{output_error, value_error};
 use crate::run::metrics_dict;
 use crate::scenario::PyScenario;
 
@@ -97,7 +97,10 @@ pub fn stability<'py>(py: Python<'py>, scenario: &PyScenario) -> PyResult<Bound<
 }
 
 /// The reproduction (`vscpid reproduce`'s 12 runs, classified and judged) as Python objects;
-/// with `out_dir`, each run's per-sample CSV is written there as `{experiment}_{model}_{law}.csv`.
+/// with `out_dir`, each run's per-sample CSV is written there as `{experiment}_{model}_{law}.csv`
+/// through vscpid's one output writer (a non-empty folder it did not write is refused with
+/// `FileExistsError`; its `.vscpid-manifest.toml` says `complete = true` once every CSV is
+/// written).
 #[pyfunction]
 #[pyo3(signature = (out_dir = None, duration_s = None))]
 pub fn reproduce_paper<'py>(
@@ -106,35 +109,46 @@ pub fn reproduce_paper<'py>(
     duration_s: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = Options { duration_s };
+    // Opened before the runs: a refused folder fails at once, with the writer's exception.
+    let folder = match &out_dir {
+        None => None,
+        Some(dir) => {
+            let inputs = Inputs::new().with(
+                "duration_s",
+                duration_s.map_or("default".to_string(), |d| d.to_string()),
+            );
+            Some(
+                py.detach(|| vscpid_output::begin(dir, "python reproduce", inputs))
+                    .map_err(|e| output_error(&e))?,
+            )
+        }
+    };
     let r = py
         .detach(|| match &out_dir {
             None => reproduce(&opts),
-            Some(dir) => {
-                std::fs::create_dir_all(dir).map_err(|e| PaperError::Invalid {
+            Some(dir) => reproduce_with(&opts, |p| {
+                // Written under a temporary name, renamed when complete (the one output
+                // writer: special files refused, no temporary left on an error).
+                let path = dir.join(format!("{}.csv", p.key.stem()));
+                let io = |e: String| PaperError::Invalid {
                     field: "out_dir",
-                    value: format!("{}: {e}", dir.display()),
-                    allowed: "a folder that can be created",
-                })?;
-                reproduce_with(&opts, |p| {
-                    // Written under a temporary name, renamed when complete (the library's
-                    // atomic writer: special files refused, no temporary left on an error).
-                    let path = dir.join(format!("{}.csv", p.key.stem()));
-                    let io = |e: String| PaperError::Invalid {
-                        field: "out_dir",
-                        value: format!("{}: {e}", path.display()),
-                        allowed: "a writable folder",
-                    };
-                    let file = AtomicFile::create(&path).map_err(|e| io(e.to_string()))?;
-                    let mut csv = CsvWriter::new(file);
-                    let run = p.run(&mut [&mut csv])?;
-                    let file = csv.into_inner().map_err(|e| io(e.to_string()))?;
-                    file.commit().map_err(|e| io(e.to_string()))?;
-                    Ok((run, ()))
-                })
-                .map(|(r, _)| r)
-            }
+                    value: format!("{}: {e}", path.display()),
+                    allowed: "a writable folder",
+                };
+                let file = AtomicFile::create(&path).map_err(|e| io(e.to_string()))?;
+                let mut csv = CsvWriter::new(file);
+                let run = p.run(&mut [&mut csv])?;
+                let file = csv.into_inner().map_err(|e| io(e.to_string()))?;
+                file.commit().map_err(|e| io(e.to_string()))?;
+                Ok((run, ()))
+            })
+            .map(|(r, _)| r),
         })
         .map_err(value_error)?;
+    if let Some(folder) = folder {
+        py.detach(|| folder.finish())
+            .map_err(|e| output_error(&e))?;
+    }
     let out = PyDict::new(py);
     let claims = PyDict::new(py);
     for (model, list) in MODELS.iter().zip(&r.claims) {

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use vscpid_study::sim::{parse_study_scenario, robustness_scenario_toml, SimEvaluator};
 use vscpid_study::{run_study, Shard};
 
-use crate::errors::value_error;
+use crate::errors::{study_error, value_error};
 
 /// The text of the built-in `robustness` study scenario (the CLI's `vscpid montecarlo
 /// robustness`): `paper-dynamic` on the two-chamber model with its `[montecarlo]` section.
@@ -20,7 +20,9 @@ pub fn robustness_study_toml() -> PyResult<String> {
 /// `study.toml`), exactly as `vscpid montecarlo` does, with the GIL released. `what` names the
 /// text in error messages, `base_dir` resolves a relative CSV reference. `runs` and `seed`
 /// default to the `[montecarlo]` section's (`seed` then to 1); `shard` is `"K/N"`. Returns the
-/// run indices `(first, end)` of the shard.
+/// run indices `(first, end)` of the shard. The folder goes through vscpid's one output writer:
+/// a non-empty folder it did not write is refused (`FileExistsError`), as is a folder another
+/// writer holds; its `.vscpid-manifest.toml` says `complete = true` once the study succeeded.
 #[pyfunction]
 #[pyo3(signature = (text, what, base_dir, out_dir, runs = None, seed = None, threads = 0, shard = None))]
 #[allow(clippy::too_many_arguments)]
@@ -55,14 +57,16 @@ pub fn montecarlo_into(
         )
         .map(|_| shard.range(options.runs))
     })
-    .map_err(value_error)
+    .map_err(study_error)
 }
 
 /// Merges the shard folders `dirs` of one study into `out_dir` (`vscpid merge`): the result
-/// equals the unsharded study's folder file for file.
+/// equals the unsharded study's folder file for file. Every shard must be complete (its
+/// `.vscpid-manifest.toml` says so); `out_dir` follows the output writer's rules, as in
+/// `montecarlo_into`.
 #[pyfunction]
 pub fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out_dir: PathBuf) -> PyResult<()> {
     py.detach(|| vscpid_study::merge(&dirs, &out_dir))
         .map(|_| ())
-        .map_err(value_error)
+        .map_err(study_error)
 }

@@ -124,3 +124,20 @@ def test_bad_study_inputs(tmp_path):
         vscpid.montecarlo("robustness", runs=1, montecarlo={})
     with pytest.raises(ValueError):
         vscpid.merge([tmp_path], tmp_path / "out")
+
+
+def test_montecarlo_refuses_a_foreign_non_empty_folder_and_marks_its_own_complete(tmp_path):
+    """`out_dir` goes through vscpid's one output writer: a non-empty folder it did not write
+    is refused before anything runs and its files are left alone; a folder it writes ends with
+    a manifest that says the study completed."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("my work")
+    with pytest.raises(FileExistsError, match="not empty"):
+        vscpid.montecarlo("robustness", runs=2, seed=1, out_dir=mine)
+    assert [p.name for p in mine.iterdir()] == ["thesis.tex"]
+    assert (mine / "thesis.tex").read_text() == "my work"
+    out = tmp_path / "study"
+    vscpid.montecarlo("robustness", runs=2, seed=1, out_dir=out)
+    manifest = (out / ".vscpid-manifest.toml").read_text()
+    assert "complete = true" in manifest and '"runs.csv"' in manifest, manifest
