@@ -1,7 +1,7 @@
 //! One run's results per output folder.
 //!
 //! Every command that writes a folder (the CLI's `run`, `reproduce` with its `robustness/`
-//! study, `montecarlo`, `merge`, `claims`; the study crate's [`run_study`] and [`merge`]; the
+//! study, `montecarlo`, `merge`, `claims`; the study crate's `run_study` and `merge`; the
 //! Python package's `reproduce(out_dir=…)`, `montecarlo(out_dir=…)` and `merge`) opens it with
 //! [`begin`] and closes it with [`OutputDir::finish`]:
 //!
@@ -58,9 +58,6 @@
 //!
 //! Manifests of the previous format (`vscpid-output-1`: no version, inputs or checksums) are
 //! read as well, so a folder written by an earlier vscpid is rerun like any other.
-//!
-//! [`run_study`]: https://docs.rs/vscpid-study
-//! [`merge`]: https://docs.rs/vscpid-study
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File, OpenOptions, TryLockError};

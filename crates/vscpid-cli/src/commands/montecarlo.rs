@@ -73,18 +73,24 @@ pub fn load_study(path: &Path) -> Result<StudyScenario> {
     )?)
 }
 
-/// Runs a study with a progress bar into `out`, a folder inside `folder`; `batched` lets the
-/// study run lockstep batches where the scenario allows (the same results).
+/// The evaluator of `study`'s runs; `batched` lets the study run lockstep batches where the
+/// scenario allows (the same results).
+fn evaluator(study: &StudyScenario, options: &RunOptions, batched: bool) -> Result<SimEvaluator> {
+    Ok(
+        SimEvaluator::new(study.scenario.clone(), &study.montecarlo, options.seed)?
+            .batched(batched),
+    )
+}
+
+/// Runs a study with a progress bar into `out`, a folder inside `folder`.
 fn run(
     ctx: &Context,
     study: &StudyScenario,
+    ev: &SimEvaluator,
     options: RunOptions,
     out: &Path,
     folder: &OutputDir,
-    batched: bool,
 ) -> Result<Summary> {
-    let ev = SimEvaluator::new(study.scenario.clone(), &study.montecarlo, options.seed)?
-        .batched(batched);
     let (first, end) = options.shard.range(options.runs);
     let pb = progress::bar(end - first, "montecarlo", ctx.quiet);
     let summary = run_study_in(
@@ -92,7 +98,7 @@ fn run(
         out,
         &study.canonical,
         &study.montecarlo,
-        &ev,
+        ev,
         options,
         &|done| pb.set_position(done),
     );
@@ -109,8 +115,10 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     let t0 = std::time::Instant::now();
     let inputs = study_inputs(&study.canonical, &options)
         .with("scenario", args.scenario.display().to_string());
+    // The scenario's simulation setup is checked before the folder is opened.
+    let ev = evaluator(&study, &options, !args.scalar)?;
     let folder = vscpid_output::begin(&args.out, "montecarlo", inputs)?;
-    let summary = run(ctx, &study, options, &args.out, &folder, !args.scalar)?;
+    let summary = run(ctx, &study, &ev, options, &args.out, &folder)?;
     let (first, end) = shard.range(runs);
     eprintln!(
         "{} runs ({first}..{end} of {runs}) x {} controllers in {:.1} s -> {}",
@@ -141,7 +149,8 @@ pub fn robustness_blocks(
 ) -> Result<Vec<Block>> {
     let study = load_study(Path::new("robustness"))?;
     let options = study.run_options(Some(runs), Some(seed), 0, Shard::WHOLE)?;
-    let summary = run(ctx, &study, options, dir, folder, true)?;
+    let ev = evaluator(&study, &options, true)?;
+    let summary = run(ctx, &study, &ev, options, dir, folder)?;
     let mut b = vec![
         Block::Heading(2, "Robustness (Monte Carlo)".into()),
         Block::Para(format!(
