@@ -6,7 +6,7 @@ use anyhow::{bail, Context as _, Result};
 use vscpid_identify::{excite, ExcitationKind, ExciteOptions};
 
 use super::Context;
-use crate::atomic;
+use vscpid_output as output;
 
 /// The long help of `vscpid excite` (`--help`).
 pub const LONG_ABOUT: &str = "Design an excitation for the scenario's plant (its band up to \
@@ -107,9 +107,9 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
         ex.hold_gain
     );
     text += &ex.scenario.to_toml_string();
-    atomic::write_bytes(&reference, ex.reference_csv.as_bytes())?;
-    atomic::write_bytes(&scenario_file, text.as_bytes())?;
-    atomic::write_bytes(&args.out, ex.record_csv.as_bytes())?;
+    output::write_bytes(&reference, ex.reference_csv.as_bytes())?;
+    output::write_bytes(&scenario_file, text.as_bytes())?;
+    output::write_bytes(&args.out, ex.record_csv.as_bytes())?;
     println!(
         "{} excitation: band {:.2}-{:.1} Hz (f_h = {:.1} Hz), peak spool {:.3} mm, piston within ±{:.1} mm of its start, {} samples",
         kind.name(),

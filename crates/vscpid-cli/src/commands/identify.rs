@@ -11,8 +11,8 @@ use vscpid_identify::{
 use vscpid_sim::scenario::Scenario;
 
 use super::Context;
-use crate::atomic;
 use crate::report::{num, Block, Report};
+use vscpid_output::{self as output, Inputs};
 
 /// The long help of `vscpid identify` (`--help`).
 pub const LONG_ABOUT: &str = "Estimate plant parameters of a scenario from measured records \
@@ -299,12 +299,17 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     // Everything is checked before the folder is created: a failed set-up leaves nothing.
     let id =
         pool.install(|| identify(&scenario, &fit_records, &val_records, &options, &progress))?;
-    let folder = crate::outdir::begin(&args.out, "identify")?;
+    let mut inputs = Inputs::new().with("scenario", args.scenario.display().to_string());
+    for (i, p) in data.iter().enumerate() {
+        inputs = inputs.with(&format!("data{}", i + 1), p.display().to_string());
+    }
+    for (i, p) in validate.iter().enumerate() {
+        inputs = inputs.with(&format!("validate{}", i + 1), p.display().to_string());
+    }
+    let folder = output::begin(&args.out, "identify", inputs)?;
     write_outputs(&args.out, &args.scenario, &id)?;
-    print_summary(&id);
-    folder.finish()?;
-    println!("wrote {}", args.out.display());
-    Ok(())
+    let text = summary_text(&id) + &format!("wrote {}\n", args.out.display());
+    crate::stdout::write_then_finish(&text, folder)
 }
 
 /// `x` to the digits its standard error `se` resolves (two significant digits of `se`).
@@ -317,9 +322,11 @@ fn resolved(x: f64, se: f64) -> String {
     format!("{:.*e}", digits - 1, x)
 }
 
-fn print_summary(id: &Identification) {
+fn summary_text(id: &Identification) -> String {
+    let mut text = String::new();
     for p in &id.parameters {
-        println!(
+        let _ = writeln!(
+            text,
             "{:>52} = {} ± {} {} (95 %: {} .. {}){}",
             p.key,
             resolved(p.estimate, p.std_error),
@@ -335,7 +342,8 @@ fn print_summary(id: &Identification) {
         );
     }
     for f in &id.fits {
-        println!(
+        let _ = writeln!(
+            text,
             "{:>52}   {} {}: fit {:.2} %",
             f.record,
             if f.validation { "validation" } else { "fit" },
@@ -344,8 +352,9 @@ fn print_summary(id: &Identification) {
         );
     }
     for f in &id.findings {
-        println!("finding: {}", f.message);
+        let _ = writeln!(text, "finding: {}", f.message);
     }
+    text
 }
 
 /// `x` for a CSV cell: shortest round-trip decimal, empty when not finite.
@@ -389,7 +398,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
         }
     }
     toml_text += &identified.to_toml_string();
-    atomic::write_bytes(&out.join("identified.toml"), toml_text.as_bytes())?;
+    output::write_bytes(&out.join("identified.toml"), toml_text.as_bytes())?;
 
     // fit.csv
     let mut fit =
@@ -408,7 +417,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
             p.at_bound
         );
     }
-    atomic::write_bytes(&out.join("fit.csv"), fit.as_bytes())?;
+    output::write_bytes(&out.join("fit.csv"), fit.as_bytes())?;
 
     // correlation.csv
     let mut corr = String::from("parameter");
@@ -425,7 +434,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
         }
         corr.push('\n');
     }
-    atomic::write_bytes(&out.join("correlation.csv"), corr.as_bytes())?;
+    output::write_bytes(&out.join("correlation.csv"), corr.as_bytes())?;
 
     // residuals.csv
     let mut res = String::from("record,time_s,signal,measured,model,residual\n");
@@ -436,7 +445,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
             }
         }
     }
-    atomic::write_bytes(&out.join("residuals.csv"), res.as_bytes())?;
+    output::write_bytes(&out.join("residuals.csv"), res.as_bytes())?;
 
     // validation.csv
     let mut val = String::from(
@@ -456,7 +465,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
             f.whiteness.is_white()
         );
     }
-    atomic::write_bytes(&out.join("validation.csv"), val.as_bytes())?;
+    output::write_bytes(&out.join("validation.csv"), val.as_bytes())?;
 
     // summary.json
     let json = serde_json::json!({
@@ -484,7 +493,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
         "s2": finite(id.s2), "dof": id.dof, "residuals": id.residual_count, "replays": id.replays,
         "max_step_s": id.max_step_s, "anchor_interval_s": id.anchor_interval_s,
     });
-    atomic::write_bytes(
+    output::write_bytes(
         &out.join("summary.json"),
         serde_json::to_string_pretty(&json)?.as_bytes(),
     )?;
@@ -631,7 +640,7 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
         let title = format!("{} ({role})", c.record);
         let svg = crate::plot::measured_vs_model(&title, &c.time_s, &panels)?;
         let file = format!("record{}_{role}.svg", k + 1);
-        atomic::write_bytes(&out.join(&file), svg.as_bytes())?;
+        output::write_bytes(&out.join(&file), svg.as_bytes())?;
         report.push(Block::Figure {
             caption: format!(
                 "{title}: measured (grey) and the model's pure simulation at the estimate (blue)"
@@ -640,8 +649,8 @@ fn write_outputs(out: &Path, scenario_path: &Path, id: &Identification) -> Resul
             svg,
         });
     }
-    atomic::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
-    atomic::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
+    output::write_bytes(&out.join("report.md"), report.to_markdown().as_bytes())?;
+    output::write_bytes(&out.join("report.html"), report.to_html().as_bytes())?;
     Ok(())
 }
 

@@ -1,10 +1,10 @@
 //! Crash-safe output files.
 //!
-//! Every file the CLI produces is written to a hidden temporary name in the *same directory*
-//! (so the final `rename` never crosses a file system) and renamed onto its final name only
-//! once it is complete. A failed or interrupted write therefore never leaves a truncated file
-//! under the final name: the temporary is removed when the [`AtomicFile`] is dropped without
-//! [`AtomicFile::commit`].
+//! Every file vscpid produces (the CLI, the study crate and the Python package alike) is written
+//! to a hidden temporary name in the *same directory* (so the final `rename` never crosses a
+//! file system) and renamed onto its final name only once it is complete. A failed or
+//! interrupted write therefore never leaves a truncated file under the final name: the
+//! temporary is removed when the [`AtomicFile`] is dropped without [`AtomicFile::commit`].
 //!
 //! # What is guaranteed
 //!
@@ -14,15 +14,15 @@
 //!   atomically, and data written by a process that dies is still in the kernel's page cache,
 //!   which the kernel writes back as usual. A killed process may leave a hidden
 //!   `.vscpid-tmp-<pid>-<n>-<name>` temporary behind; the final names are unaffected, and the
-//!   next [`prepare_output_dir`] of that folder removes it ([`remove_stale_temporaries`]). On
-//!   every error path of this process (a failed write, flush, `fsync` or rename) the temporary
-//!   is removed before the error is returned.
+//!   next [`prepare_output_dir`] of that folder (which every [`crate::begin`] does) removes it
+//!   ([`remove_stale_temporaries`]). On every error path of this process (a failed write,
+//!   flush, `fsync` or rename) the temporary is removed before the error is returned.
 //! * **Special files**: an output path that exists and is not a regular file (a directory, a
 //!   symbolic link, a fifo, a socket, a block or character device) is refused with an error
 //!   that says which, before anything is written; so a rename never replaces such a node and
 //!   never follows a link. The same holds for the folder a file is written into when it lies
-//!   inside an `--out` folder prepared by [`prepare_output_dir`]: a symbolic link below it is
-//!   refused (a link given as `--out` itself is the user's choice and is used).
+//!   inside an output folder prepared by [`prepare_output_dir`]: a symbolic link below it is
+//!   refused (a link given as the output folder itself is the user's choice and is used).
 //! * **Power loss or an operating-system crash** before the kernel has written the data back
 //!   (typically within 5–30 s): by default nothing is promised about the files of the last
 //!   seconds. Depending on the file system a final name may be missing, hold its previous
@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 
-use anyhow::{bail, Context, Result};
+use crate::OutputError;
 
 /// Distinguishes temporaries created by one process (several threads may write at once).
 static COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -48,6 +48,9 @@ static DURABLE: AtomicBool = AtomicBool::new(false);
 
 /// Buffer size of the writer: CSVs are megabytes, so fewer, larger `write`s.
 const BUFFER_BYTES: usize = 256 * 1024;
+
+/// The name prefix of every temporary: `.vscpid-tmp-<pid>-<n>-<final name>`.
+pub const TMP_PREFIX: &str = ".vscpid-tmp-";
 
 /// Makes every later [`AtomicFile::commit`] of this process durable across power loss
 /// (`fsync` of the file before, and of its directory after, the rename) or not (the default:
@@ -74,19 +77,25 @@ pub struct AtomicFile {
     committed: bool,
 }
 
+/// The directory holding `path` (`.` for a bare name).
+fn parent_dir(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
 impl AtomicFile {
-    /// Creates the temporary file for `path`. Fails when the directory does not exist or is not
-    /// writable; the error names `path`.
-    pub fn create(path: &Path) -> Result<Self> {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let name = path
-            .file_name()
-            .with_context(|| format!("output path {} has no file name", path.display()))?;
+    /// Creates the temporary file for `path`. Fails when `path` exists and is not a regular
+    /// file, when a symbolic link lies below a prepared output folder on the way to it, or when
+    /// the directory does not exist or is not writable; the error names `path`.
+    pub fn create(path: &Path) -> Result<Self, OutputError> {
+        let dir = parent_dir(path);
+        let name = path.file_name().ok_or_else(|| OutputError::NoFileName {
+            path: path.to_path_buf(),
+        })?;
         check_output_path(path)?;
-        check_no_link_below_root(&dir)?;
+        check_no_link_below_root(dir)?;
         let tmp_path = dir.join(format!(
             "{TMP_PREFIX}{}-{}-{}",
             std::process::id(),
@@ -97,7 +106,7 @@ impl AtomicFile {
             .write(true)
             .create_new(true)
             .open(&tmp_path)
-            .with_context(|| format!("cannot write {}", path.display()))?;
+            .map_err(|e| OutputError::io("cannot write", path, e))?;
         Ok(Self {
             path: path.to_path_buf(),
             tmp_path,
@@ -106,30 +115,41 @@ impl AtomicFile {
         })
     }
 
+    /// The final name.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
     /// Flushes and renames the temporary onto the final name; when [`durable`], `fsync`s the
-    /// file before and its directory after the rename.
-    pub fn commit(mut self) -> Result<()> {
+    /// file before and its directory after the rename. On any error the temporary is removed
+    /// and the final name is left as it was.
+    pub fn commit(mut self) -> Result<(), OutputError> {
         // On every error below `self` is dropped uncommitted, which removes the temporary.
-        let writer = self.writer.take().context("output file committed twice")?;
+        let writer = self.writer.take().ok_or_else(|| {
+            OutputError::io(
+                "cannot write",
+                &self.path,
+                io::Error::other("committed twice"),
+            )
+        })?;
         let file = writer
             .into_inner()
-            .map_err(|e| e.into_error())
-            .with_context(|| format!("cannot write {}", self.path.display()))?;
+            .map_err(|e| OutputError::io("cannot write", &self.path, e.into_error()))?;
         let durable = durable();
         if durable {
             file.sync_all()
-                .with_context(|| format!("cannot write {}", self.path.display()))?;
+                .map_err(|e| OutputError::io("cannot write", &self.path, e))?;
         }
         drop(file);
         // The final name may have changed since `create` (another process): check again.
         check_output_path(&self.path)?;
         fs::rename(&self.tmp_path, &self.path)
-            .with_context(|| format!("cannot rename into {}", self.path.display()))?;
+            .map_err(|e| OutputError::io("cannot rename into", &self.path, e))?;
         self.committed = true;
-        crate::outdir::note_written(&self.path);
+        crate::folder::note_written(&self.path);
         if durable {
             sync_dir(&self.path)
-                .with_context(|| format!("cannot sync the directory of {}", self.path.display()))?;
+                .map_err(|e| OutputError::io("cannot sync the directory of", &self.path, e))?;
         }
         Ok(())
     }
@@ -143,15 +163,9 @@ impl AtomicFile {
 
 /// `fsync`s the directory holding `path`, which makes a rename in it durable (Unix; elsewhere
 /// a no-op).
-fn sync_dir(path: &Path) -> io::Result<()> {
+pub(crate) fn sync_dir(path: &Path) -> io::Result<()> {
     #[cfg(unix)]
-    {
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        File::open(dir)?.sync_all()?;
-    }
+    File::open(parent_dir(path))?.sync_all()?;
     #[cfg(not(unix))]
     let _ = path;
     Ok(())
@@ -177,76 +191,128 @@ impl Drop for AtomicFile {
     }
 }
 
-/// Writes `path` atomically with `fill`; on any error nothing appears under `path`.
-pub fn write_with<F>(path: &Path, fill: F) -> Result<()>
+/// Writes `path` atomically with `fill`; on any error (of `fill`, returned as it is, or of
+/// the writer) nothing appears under `path`.
+pub fn write_with<F, E>(path: &Path, fill: F) -> Result<(), E>
 where
-    F: FnOnce(&mut AtomicFile) -> Result<()>,
+    F: FnOnce(&mut AtomicFile) -> Result<(), E>,
+    E: From<OutputError>,
 {
     let mut file = AtomicFile::create(path)?;
-    fill(&mut file).with_context(|| format!("cannot write {}", path.display()))?;
-    file.commit()
+    fill(&mut file)?;
+    Ok(file.commit()?)
 }
 
 /// Writes `bytes` to `path` atomically.
-pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_with(path, |f| f.write_all(bytes).map_err(Into::into))
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    write_with(path, |f| {
+        f.write_all(bytes)
+            .map_err(|e| OutputError::io("cannot write", path, e))
+    })
 }
 
 /// Creates `dir` (and its parents) and checks that files can be written in it, so that an
-/// unusable `--out` fails before any simulation runs; removes the stale temporaries of killed
-/// vscpid processes in it ([`remove_stale_temporaries`]); and records `dir` as an output root,
-/// below which no symbolic link is followed. The error names `dir`.
-pub fn prepare_output_dir(dir: &Path) -> Result<()> {
+/// unusable output folder fails before any simulation runs; removes the stale temporaries of
+/// killed vscpid processes in it ([`remove_stale_temporaries`]); and records `dir` as an output
+/// root, below which no symbolic link is followed. The error names `dir`.
+pub fn prepare_output_dir(dir: &Path) -> Result<(), OutputError> {
+    create_output_dir(dir)?;
+    let probe = AtomicFile::create(&dir.join(".vscpid-write-probe")).map_err(|e| match e {
+        OutputError::Io { source, .. } => OutputError::io("cannot write into", dir, source),
+        other => other,
+    })?;
+    drop(probe); // removes the temporary
+    remove_stale_temporaries(dir)?;
+    add_root(dir);
+    Ok(())
+}
+
+/// Creates `dir` (and its parents) after checking that it is not a file or special node and
+/// that no symbolic link lies on the way from a prepared output root down to it.
+pub(crate) fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
     if let Ok(meta) = fs::symlink_metadata(dir) {
-        let kind = node_kind(&meta);
         let dir_or_link_to_dir = meta.is_dir() || (meta.file_type().is_symlink() && dir.is_dir());
         if !dir_or_link_to_dir {
-            bail!(
-                "output directory {} exists and is a {kind}, not a directory",
-                dir.display()
-            );
+            return Err(OutputError::NotADirectory {
+                path: dir.to_path_buf(),
+                kind: node_kind(&meta),
+            });
         }
     }
     check_no_link_below_root(dir)?;
     fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+        .map_err(|e| OutputError::io("cannot create output directory", dir, e))?;
     if !dir.is_dir() {
-        bail!("output path {} is not a directory", dir.display());
+        return Err(OutputError::NotADirectory {
+            path: dir.to_path_buf(),
+            kind: fs::symlink_metadata(dir).map_or("special file", |m| node_kind(&m)),
+        });
     }
-    let probe = AtomicFile::create(&dir.join(".vscpid-write-probe"))
-        .with_context(|| format!("output directory {} is not writable", dir.display()))?;
-    drop(probe); // removes the temporary
-    remove_stale_temporaries(dir)
-        .with_context(|| format!("cannot clean up output directory {}", dir.display()))?;
-    ROOTS
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-        .push(dir.to_path_buf());
     Ok(())
 }
-
-/// The name prefix of every temporary: `.vscpid-tmp-<pid>-<n>-<final name>`.
-pub const TMP_PREFIX: &str = ".vscpid-tmp-";
 
 /// Output roots prepared by [`prepare_output_dir`] in this process.
 static ROOTS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// What kind of node `meta` describes, in words (the study crate's, one wording everywhere).
-fn node_kind(meta: &fs::Metadata) -> &'static str {
-    vscpid_study::output::node_kind(meta)
+fn add_root(dir: &Path) {
+    let mut roots = ROOTS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if !roots.iter().any(|r| r == dir) {
+        roots.push(dir.to_path_buf());
+    }
 }
 
-/// Refuses an output file path that exists and is not a regular file (the error says what it
-/// is). A missing path is fine. The one check of every vscpid writer
-/// ([`vscpid_study::output::check_output_path`]).
-pub fn check_output_path(path: &Path) -> Result<()> {
-    Ok(vscpid_study::output::check_output_path(path)?)
+/// What kind of node `meta` describes, in words ("fifo (named pipe)", "symbolic link", ...).
+pub fn node_kind(meta: &fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_symlink() {
+        return "symbolic link";
+    }
+    if t.is_dir() {
+        return "directory";
+    }
+    if t.is_file() {
+        return "regular file";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "fifo (named pipe)";
+        }
+        if t.is_socket() {
+            return "socket";
+        }
+        if t.is_block_device() {
+            return "block device";
+        }
+        if t.is_char_device() {
+            return "character device";
+        }
+    }
+    "special file"
+}
+
+/// Refuses an output file path that exists and is not a regular file (a directory, symbolic
+/// link, fifo, socket or device: the error says which), so that a rename never replaces such a
+/// node or follows a link. A missing path is fine.
+pub fn check_output_path(path: &Path) -> Result<(), OutputError> {
+    match fs::symlink_metadata(path) {
+        Ok(meta) if meta.is_file() => Ok(()),
+        Ok(meta) => Err(OutputError::SpecialFile {
+            path: path.to_path_buf(),
+            kind: node_kind(&meta),
+        }),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(OutputError::io("cannot inspect output path", path, e)),
+    }
 }
 
 /// For a `dir` inside a prepared output root: refuses a symbolic link on the way from the root
 /// down to `dir` (the root itself may be a link). Directories outside every root are not
 /// checked.
-fn check_no_link_below_root(dir: &Path) -> Result<()> {
+fn check_no_link_below_root(dir: &Path) -> Result<(), OutputError> {
     let roots = ROOTS
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -258,15 +324,8 @@ fn check_no_link_below_root(dir: &Path) -> Result<()> {
         let mut at = root.clone();
         for part in rest.components() {
             at.push(part);
-            if let Ok(meta) = fs::symlink_metadata(&at) {
-                if meta.file_type().is_symlink() {
-                    bail!(
-                        "refusing to write into {}: it is a symbolic link inside the output \
-                         directory {} (vscpid does not follow links out of --out)",
-                        at.display(),
-                        root.display()
-                    );
-                }
+            if fs::symlink_metadata(&at).is_ok_and(|m| m.file_type().is_symlink()) {
+                return Err(OutputError::LinkInsideOutput { path: at, root });
             }
         }
     }
@@ -274,19 +333,20 @@ fn check_no_link_below_root(dir: &Path) -> Result<()> {
 }
 
 /// Removes the temporaries in `dir` left by vscpid processes that no longer run: names
-/// `.vscpid-tmp-<pid>-…`, and the older `.<name>.tmp-<pid>-<n>` (the study crate's), whose
-/// `<pid>` is not this process and not a running process. Whether a process runs is read from
-/// `/proc/<pid>` (Linux); where `/proc` is missing nothing is removed. Only regular files are
-/// removed. Returns the number removed.
-pub fn remove_stale_temporaries(dir: &Path) -> Result<usize> {
+/// `.vscpid-tmp-<pid>-…`, and the older `.<name>.tmp-<pid>-<n>` (written by earlier versions
+/// of the study crate), whose `<pid>` is not this process and not a running process. Whether a
+/// process runs is read from `/proc/<pid>` (Linux); where `/proc` is missing nothing is
+/// removed. Only regular files are removed. Returns the number removed.
+pub fn remove_stale_temporaries(dir: &Path) -> Result<usize, OutputError> {
     let proc_fs = Path::new("/proc/self").exists();
     if !proc_fs {
         return Ok(0);
     }
     let me = std::process::id();
     let mut removed = 0;
-    for entry in fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
-        let entry = entry.with_context(|| format!("cannot list {}", dir.display()))?;
+    let list = |e| OutputError::io("cannot list", dir, e);
+    for entry in fs::read_dir(dir).map_err(list)? {
+        let entry = entry.map_err(list)?;
         let name = entry.file_name();
         let Some(pid) = temporary_pid(&name.to_string_lossy()) else {
             continue;
@@ -297,11 +357,16 @@ pub fn remove_stale_temporaries(dir: &Path) -> Result<usize> {
         let path = entry.path();
         if fs::symlink_metadata(&path).is_ok_and(|m| m.is_file()) {
             fs::remove_file(&path)
-                .with_context(|| format!("cannot remove stale temporary {}", path.display()))?;
+                .map_err(|e| OutputError::io("cannot remove stale temporary", &path, e))?;
             removed += 1;
         }
     }
     Ok(removed)
+}
+
+/// Whether `name` is the name of a vscpid temporary (of any process, either name form).
+pub(crate) fn is_temporary(name: &str) -> bool {
+    temporary_pid(name).is_some()
 }
 
 /// The process id in a vscpid temporary's name, `None` for any other name.
@@ -352,11 +417,16 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("b.csv");
         let err = write_with(&path, |f| {
-            f.write_all(b"partial,row\n")?;
-            anyhow::bail!("simulated failure half-way")
+            f.write_all(b"partial,row\n")
+                .map_err(|e| OutputError::io("cannot write", &path, e))?;
+            Err(OutputError::io(
+                "cannot write",
+                &path,
+                io::Error::other("simulated failure half-way"),
+            ))
         })
         .unwrap_err();
-        assert!(format!("{err:#}").contains("b.csv"));
+        assert!(err.to_string().contains("b.csv"), "{err}");
         assert!(!path.exists());
         assert!(entries(dir.path()).is_empty());
     }
@@ -367,8 +437,13 @@ mod tests {
         let path = dir.path().join("c.txt");
         write_bytes(&path, b"old").unwrap();
         let _ = write_with(&path, |f| {
-            f.write_all(b"new but incomplete")?;
-            anyhow::bail!("boom")
+            f.write_all(b"new but incomplete")
+                .map_err(|e| OutputError::io("cannot write", &path, e))?;
+            Err(OutputError::io(
+                "cannot write",
+                &path,
+                io::Error::other("boom"),
+            ))
         });
         assert_eq!(fs::read(&path).unwrap(), b"old");
     }
@@ -404,7 +479,7 @@ mod tests {
         fs::write(&file, b"").unwrap();
         let out = file.join("sub");
         let err = prepare_output_dir(&out).unwrap_err();
-        assert!(format!("{err:#}").contains(&out.display().to_string()));
+        assert!(err.to_string().contains(&out.display().to_string()));
     }
 
     /// A pid with no running process (from the top of the pid range down).
@@ -440,13 +515,13 @@ mod tests {
 
         let fifo = dir.path().join("metrics.csv");
         mkfifo(&fifo);
-        let e = format!("{:#}", write_bytes(&fifo, b"x").unwrap_err());
+        let e = format!("{}", write_bytes(&fifo, b"x").unwrap_err());
         assert!(e.contains("fifo") && e.contains("metrics.csv"), "{e}");
         assert!(fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
 
         let link = dir.path().join("report.md");
         std::os::unix::fs::symlink(&target, &link).unwrap();
-        let e = format!("{:#}", write_bytes(&link, b"x").unwrap_err());
+        let e = format!("{}", write_bytes(&link, b"x").unwrap_err());
         assert!(
             e.contains("symbolic link") && e.contains("report.md"),
             "{e}"
@@ -459,18 +534,18 @@ mod tests {
 
         let dangling = dir.path().join("gone.svg");
         std::os::unix::fs::symlink(outside.path().join("nothing"), &dangling).unwrap();
-        let e = format!("{:#}", write_bytes(&dangling, b"x").unwrap_err());
+        let e = format!("{}", write_bytes(&dangling, b"x").unwrap_err());
         assert!(e.contains("symbolic link"), "{e}");
         assert!(!outside.path().join("nothing").exists());
 
         let sock = dir.path().join("s.csv");
         let _listener = std::os::unix::net::UnixListener::bind(&sock).unwrap();
-        let e = format!("{:#}", write_bytes(&sock, b"x").unwrap_err());
+        let e = format!("{}", write_bytes(&sock, b"x").unwrap_err());
         assert!(e.contains("socket"), "{e}");
 
         let sub = dir.path().join("a.csv");
         fs::create_dir(&sub).unwrap();
-        let e = format!("{:#}", write_bytes(&sub, b"x").unwrap_err());
+        let e = format!("{}", write_bytes(&sub, b"x").unwrap_err());
         assert!(e.contains("directory"), "{e}");
         assert!(sub.is_dir());
 
@@ -515,7 +590,7 @@ mod tests {
         // A fifo given as --out is refused, saying what it is.
         let fifo = dir.path().join("fifo-out");
         mkfifo(&fifo);
-        let e = format!("{:#}", prepare_output_dir(&fifo).unwrap_err());
+        let e = format!("{}", prepare_output_dir(&fifo).unwrap_err());
         assert!(e.contains("fifo"), "{e}");
     }
 
@@ -528,7 +603,7 @@ mod tests {
         let mut f = AtomicFile::create(&path).unwrap();
         f.write_all(b"data").unwrap();
         fs::create_dir(&path).unwrap();
-        let e = format!("{:#}", f.commit().unwrap_err());
+        let e = format!("{}", f.commit().unwrap_err());
         assert!(e.contains("late.csv"), "{e}");
         assert!(path.is_dir());
         assert_eq!(entries(dir.path()), vec!["late.csv".to_string()]);
