@@ -54,18 +54,35 @@ fn hidden_files(dir: &Path) -> Vec<String> {
 
 #[test]
 fn every_command_has_help() {
-    for cmd in [
-        vec!["--help"],
-        vec!["reproduce", "--help"],
-        vec!["run", "--help"],
-        vec!["stability", "--help"],
-        vec!["scenario", "--help"],
-        vec!["claims", "--help"],
+    // The subcommands as `vscpid --help` lists them, so a new one is checked too.
+    let top = text(&vscpid(&["--help"]).stdout);
+    let commands: Vec<&str> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    for expected in [
+        "reproduce",
+        "run",
+        "montecarlo",
+        "tune",
+        "identify",
+        "excite",
+        "fmu",
     ] {
-        let out = vscpid(&cmd);
-        assert!(out.status.success(), "{cmd:?}");
+        assert!(
+            commands.contains(&expected),
+            "{expected} not in {commands:?}"
+        );
+    }
+    for cmd in commands {
+        let out = vscpid(&[cmd, "--help"]);
+        assert!(out.status.success(), "{cmd}");
         let help = text(&out.stdout);
-        assert!(help.contains("Usage"), "{cmd:?}: {help}");
+        assert!(help.contains("Usage"), "{cmd}: {help}");
     }
     // The long help documents the outputs.
     let help = text(&vscpid(&["reproduce", "--help"]).stdout);

@@ -176,7 +176,7 @@ pub(crate) fn findings(x: &Inputs<'_>) -> Vec<Finding> {
                 kind: FindingKind::ResidualsNotWhite,
                 parameters: Vec::new(),
                 message: format!(
-                    "{}: the {} residuals are not white (Ljung–Box p = {:.1e} over lags 1–25, lag-1 autocorrelation {:+.2}): the model leaves dynamics unexplained (or the sensor noise is coloured), so the intervals are narrower than the truth warrants.",
+                    "{}: the {} residuals are not white (Ljung–Box p = {:.1e} over lags 1–25, lag-1 autocorrelation {:+.2}): the model leaves dynamics unexplained, the fit sits in a local minimum (try --starts 8, or a start closer to the truth), or the sensor noise is coloured; the intervals are then narrower than the truth warrants.",
                     f.record,
                     f.signal.column(),
                     f.whiteness.ljung_box_p,

@@ -9,8 +9,10 @@
 //! 2. The optimiser works in the bounded internal coordinates of [`crate::params`]; the
 //!    Jacobian is a forward difference (relative step `1e-6` of the internal range), its
 //!    columns computed in parallel.
-//! 3. `starts` starts: the user's start, then a deterministic spread in the bounds (a Halton
-//!    sequence shifted by the seed). The start with the lowest cost wins.
+//! 3. `starts` starts: the user's start, and the `starts − 1` lowest-cost points of a
+//!    screened spread around it (16 per start, a Halton sequence shifted by the seed, a factor
+//!    of 4 either way inside the bounds). Each gets a short run, the best is run to
+//!    convergence.
 
 use std::collections::BTreeMap;
 
@@ -155,8 +157,24 @@ pub fn minimise(
     }
 }
 
-/// The `k`-th start (`k >= 1`) of a deterministic spread in the bounds: the Halton point `k`
-/// (bases 2, 3, 5, …) shifted modulo 1 by a seeded random vector, in the bounded coordinates.
+/// Candidates screened per extra start.
+pub const SCREENED_PER_START: usize = 16;
+
+/// The half-width of the spread of starts around the user's start, in the bounded
+/// coordinate: a factor of 4 either way for a log-scaled parameter, a quarter of the bounds
+/// for a linear one.
+fn spread_half_width(p: &crate::params::FitParameter) -> f64 {
+    if p.log_scale {
+        4f64.ln()
+    } else {
+        (p.upper - p.lower) / 4.0
+    }
+}
+
+/// The `k`-th point (`k >= 1`) of a deterministic spread around the user's start, inside the
+/// bounds: the Halton point `k` (bases 2, 3, 5, …) shifted modulo 1 by a seeded random vector,
+/// mapped onto `[c − w, c + w] ∩ [a, b]` of each bounded coordinate `c`
+/// ([`spread_half_width`]).
 pub fn spread_start(model: &FitModel, k: usize, seed: u64) -> Vec<f64> {
     const PRIMES: [usize; 12] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37];
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -168,10 +186,45 @@ pub fn spread_start(model: &FitModel, k: usize, seed: u64) -> Vec<f64> {
         .map(|(d, p)| {
             let shift: f64 = rng.gen();
             let u = (halton(k, PRIMES[d % PRIMES.len()]) + shift).fract();
-            // Internal coordinate of the bounded value at fraction u: sin q = 2u - 1.
-            p.from_internal((2.0 * u - 1.0).clamp(-1.0, 1.0).asin())
+            let coord = |v: f64| if p.log_scale { v.ln() } else { v };
+            let (a, b) = (coord(p.lower), coord(p.upper));
+            let w = spread_half_width(p);
+            let c0 = coord(p.start);
+            let (lo, hi) = ((c0 - w).max(a), (c0 + w).min(b));
+            let c = lo + (hi - lo) * u;
+            let v = if p.log_scale { c.exp() } else { c };
+            v.clamp(p.lower, p.upper)
         })
         .collect()
+}
+
+/// The `n − 1` best of `SCREENED_PER_START·(n − 1)` spread points by their cost with weights
+/// `sigma` (each one model replay, in parallel).
+pub fn screened_starts(
+    model: &FitModel,
+    n: usize,
+    seed: u64,
+    sigma: &[f64; 4],
+    replays: &std::sync::atomic::AtomicUsize,
+) -> Vec<Vec<f64>> {
+    if n <= 1 {
+        return Vec::new();
+    }
+    let mut scored: Vec<(f64, Vec<f64>)> = (1..=SCREENED_PER_START * (n - 1))
+        .into_par_iter()
+        .map(|k| {
+            let p = spread_start(model, k, seed);
+            replays.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let cost: f64 = model
+                .weighted_residuals(&p, sigma)
+                .iter()
+                .map(|r| r * r)
+                .sum();
+            (cost, p)
+        })
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored.into_iter().take(n - 1).map(|(_, p)| p).collect()
 }
 
 fn halton(mut i: usize, base: usize) -> f64 {

@@ -9,12 +9,15 @@ use vscpid_plant::ValveDynamics;
 use vscpid_sim::scenario::{PlantModelKind, Scenario};
 
 use crate::error::IdentifyError;
-use crate::fit::{initial_sigma, minimise, spread_start, Progress, StartOutcome};
+use crate::fit::{initial_sigma, minimise, screened_starts, Progress, StartOutcome};
 use crate::model::{model_signals, working_scenario, Compared, FitModel};
 use crate::params::ParameterSpace;
 use crate::record::{Record, Signal};
 use crate::replay::{replay, InputKind, PreparedRecord};
 use crate::stats::{covariance, fit_percent, rmse, whiteness, Whiteness};
+
+/// The length of record (s) on which several starts are screened and given their short runs.
+pub const SCREENING_S: f64 = 2.0;
 
 /// The optimiser's evaluation budget per parameter of each start's screening run.
 pub const SCREENING_PATIENCE: usize = 3;
@@ -42,7 +45,9 @@ pub struct IdentifyOptions {
     pub bounds: BTreeMap<String, (f64, f64)>,
     /// Start values `key -> value`; default the scenario's values.
     pub start: BTreeMap<String, f64>,
-    /// The number of starts, `>= 1`.
+    /// The number of starts, `>= 1` (default 4: the output-error cost of an underdamped
+    /// hydraulic resonance has local minima a few tens of percent from the truth in the bulk
+    /// modulus).
     pub starts: usize,
     /// The seed of the spread of starts.
     pub seed: u64,
@@ -64,7 +69,7 @@ impl Default for IdentifyOptions {
             fit: Vec::new(),
             bounds: BTreeMap::new(),
             start: BTreeMap::new(),
-            starts: 1,
+            starts: 4,
             seed: 1,
             input: InputChoice::Auto,
             noise: BTreeMap::new(),
@@ -454,8 +459,27 @@ pub fn identify(
     let mut sigma = initial_sigma(&model, &options.noise);
     let patience = options.patience;
     let user_start = model.space.starts();
+    // Several starts are screened and given their short runs on the first SCREENING_S of
+    // each record (ranking the starts needs no more); the best then runs on the whole data.
+    let screen_model = if options.starts > 1 {
+        model.truncated(
+            SCREENING_S,
+            input,
+            max_step_s,
+            options.anchor_interval_s,
+            work.initial_position_m,
+        )
+    } else {
+        model.clone()
+    };
     let starts: Vec<Vec<f64>> = std::iter::once(user_start.clone())
-        .chain((1..options.starts).map(|k| spread_start(&model, k, options.seed)))
+        .chain(screened_starts(
+            &screen_model,
+            options.starts,
+            options.seed,
+            &sigma,
+            &replays,
+        ))
         .collect();
     let n_starts = starts.len();
     let done = AtomicUsize::new(0);
@@ -469,7 +493,7 @@ pub fn identify(
     let mut outcomes: Vec<StartOutcome> = starts
         .par_iter()
         .map(|s| {
-            let o = minimise(&model, s, sigma, screening, &replays);
+            let o = minimise(&screen_model, s, sigma, screening, &replays);
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(&Progress {
                 stage: format!("start {k}/{n_starts}"),

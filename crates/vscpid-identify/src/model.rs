@@ -68,6 +68,36 @@ impl FitModel {
         Ok(s.build_plants()?)
     }
 
+    /// The same fit on the first `seconds` of each record (whole records when shorter).
+    pub fn truncated(
+        &self,
+        seconds: f64,
+        input: InputKind,
+        max_step_s: f64,
+        anchor_interval_s: f64,
+        fallback_position_m: f64,
+    ) -> Self {
+        let records: Vec<Record> = self.records.iter().map(|r| r.truncated(seconds)).collect();
+        Self {
+            space: self.space.clone(),
+            prepared: records
+                .iter()
+                .map(|r| {
+                    PreparedRecord::new(
+                        r,
+                        input,
+                        max_step_s,
+                        anchor_interval_s,
+                        fallback_position_m,
+                    )
+                })
+                .collect(),
+            records,
+            compared: self.compared.clone(),
+            anchored: self.anchored,
+        }
+    }
+
     /// The number of position offsets the re-anchoring estimates (one per segment).
     pub fn nuisance_count(&self) -> usize {
         if !self.anchored {

@@ -49,11 +49,14 @@ impl FitParameter {
         (self.coordinate(self.lower), self.coordinate(self.upper))
     }
 
-    /// The internal coordinate of `p` (inside the bounds).
+    /// The internal coordinate of `p` (inside the bounds), in `[2π − π/2, 2π + π/2]`: the
+    /// transformation is 2π-periodic, and keeping the coordinates away from 0 keeps the
+    /// optimiser's relative step tests (`‖Δq‖ <= xtol·‖q‖`) meaningful when a start lies at
+    /// the middle of its bounds.
     pub fn to_internal(&self, p: f64) -> f64 {
         let (a, b) = self.coordinate_bounds();
         let u = (2.0 * (self.coordinate(p) - a) / (b - a) - 1.0).clamp(-1.0, 1.0);
-        u.asin()
+        u.asin() + 2.0 * std::f64::consts::PI
     }
 
     /// The parameter value of the internal coordinate `q`.

@@ -413,6 +413,30 @@ impl Record {
                 outputs.push((s, v));
             }
         }
+        // A column spelt close to a missing canonical name is a typo, not an extra column.
+        let used: Vec<String> = canonical_columns()
+            .iter()
+            .map(|c| map.source(c).0)
+            .collect();
+        for c in canonical_columns() {
+            let (source, _) = map.source(c);
+            if found.contains(&source.as_str()) {
+                continue;
+            }
+            let unused = found
+                .iter()
+                .copied()
+                .filter(|f| !used.iter().any(|u| u == f));
+            if let Some(near) = crate::error::closest(&source, unused) {
+                return Err(IdentifyError::data(
+                    name,
+                    Some(1),
+                    format!(
+                        "column `{near}` looks like a misspelt `{source}`: rename it, or map it with --column {c}={near}"
+                    ),
+                ));
+            }
+        }
         if outputs.is_empty() {
             return Err(missing(
                 Signal::Position.column(),
@@ -428,6 +452,29 @@ impl Record {
             outputs,
             file_lines: lines.is_some(),
         })
+    }
+
+    /// The first `seconds` of the record (at least [`MIN_RECORD_ROWS`] samples; all of it when
+    /// shorter).
+    pub fn truncated(&self, seconds: f64) -> Self {
+        let t0 = self.time_s[0];
+        let n = self
+            .time_s
+            .iter()
+            .take_while(|t| **t - t0 <= seconds)
+            .count()
+            .max(MIN_RECORD_ROWS)
+            .min(self.len());
+        let cut = |v: &Vec<f64>| v[..n].to_vec();
+        Self {
+            name: self.name.clone(),
+            time_s: cut(&self.time_s),
+            spool_m: self.spool_m.as_ref().map(cut),
+            spool_command_m: self.spool_command_m.as_ref().map(cut),
+            load_force_n: self.load_force_n.as_ref().map(cut),
+            outputs: self.outputs.iter().map(|(s, v)| (*s, cut(v))).collect(),
+            file_lines: self.file_lines,
+        }
     }
 
     /// The number of samples.
@@ -517,14 +564,18 @@ mod tests {
 
     #[test]
     fn a_missing_column_is_named_with_the_nearest_one() {
-        let text = format!(
-            "time_s,spool_m,positon_m\n{}",
-            rows(30, |i| format!("{i},0,0"))
-        );
+        let text = format!("tme_s,spool_m,position_m\n{}", rows(30, |i| format!("{i},0,0")));
         let e = csv(&text).unwrap_err().to_string();
         assert!(e.contains("r.csv"), "{e}");
-        assert!(e.contains("no column `position_m`"), "{e}");
-        assert!(e.contains("did you mean `positon_m`"), "{e}");
+        assert!(e.contains("no column `time_s`"), "{e}");
+        assert!(e.contains("did you mean `tme_s`"), "{e}");
+        // An optional column spelt close to its name is a typo, not an extra column.
+        let text = format!(
+            "time_s,spool_m,position_m,p1_pa,p2_bar\n{}",
+            rows(30, |i| format!("{i},0,0,0,0"))
+        );
+        let e = csv(&text).unwrap_err().to_string();
+        assert!(e.contains("`p2_bar` looks like a misspelt `p2_pa`"), "{e}");
     }
 
     #[test]
