@@ -5,6 +5,7 @@
 
 mod control;
 mod errors;
+mod identify;
 mod paper;
 mod plant;
 mod run;
@@ -32,6 +33,8 @@ fn _vscpid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper::stability, m)?)?;
     m.add_function(wrap_pyfunction!(paper::reproduce_paper, m)?)?;
     m.add_function(wrap_pyfunction!(paper::claim_map_table, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify_records, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::excite_record, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
