@@ -18,6 +18,10 @@ function calls one library function; results come back as numpy arrays.
 * `stability(scenario)`: Theorem 1 (eq. (10)) for the scenario's VSCPID gains, with margins.
 * `reproduce(out_dir)`: the paper's two experiments on both plant models, and the verdicts on
   its six claims.
+* `identify(scenario, data, fit=[...])`: plant parameters estimated from measured records
+  (CSV files, dicts of arrays, DataFrames), with standard errors, 95 % intervals, correlation,
+  fit percentages and an identifiability report; `excite(scenario)`: a simulated excitation
+  record to try it on.
 * `claims(...)`: the claim map (``vscpid claims``): the six verdicts over many readings of what
   the paper leaves open (rate, units, switching, load, reference, plant, PID integral).
 
@@ -33,6 +37,7 @@ from typing import Any, Dict, Optional, Sequence, Union
 
 from . import _vscpid
 from ._results import RunResult, RunResults
+from ._identify import Excitation, Identification, excite, identify
 from ._study import merge, montecarlo, read_runs_csv
 from ._vscpid import Scenario, __version__
 from . import control, plant
@@ -48,6 +53,10 @@ __all__ = [
     "stability",
     "reproduce",
     "claims",
+    "identify",
+    "excite",
+    "Identification",
+    "Excitation",
     "control",
     "plant",
     "__version__",

@@ -142,3 +142,32 @@ def claim_map_table(
     search_passes: int = 2,
     duration_s: Optional[float] = None,
 ) -> Tuple[List[str], List[List[str]], str]: ...
+
+def identify_records(
+    scenario: Scenario,
+    data: List[Any],
+    validate: List[Any],
+    fit: List[str],
+    bounds: Dict[str, Tuple[float, float]],
+    start: Dict[str, float],
+    starts: int,
+    seed: int,
+    input: str,
+    noise: Dict[str, float],
+    anchor_interval_s: float,
+    columns: List[str],
+    threads: Optional[int],
+) -> Dict[str, Any]:
+    """Each record: a CSV path or `(name, [(column, values), ...])`; see `vscpid.identify`."""
+def excite_record(
+    scenario: Scenario,
+    kind: str,
+    duration_s: float,
+    amplitude: float,
+    rate_hz: float,
+    seed: int,
+    noise_position_m: float,
+    noise_pressure_pa: float,
+    reference_file: str,
+) -> Dict[str, Any]:
+    """See `vscpid.excite`."""
