@@ -200,6 +200,8 @@ def test_bad_options_raise_value_error(truth, excitation):
         vscpid.identify(truth, excitation.record, fit=KEYS, input="valve")
     with pytest.raises(ValueError, match="starts"):
         vscpid.identify(truth, excitation.record, fit=KEYS, starts=0)
+    with pytest.raises(ValueError, match="threads"):
+        vscpid.identify(truth, excitation.record, fit=KEYS, threads=-1)
     with pytest.raises(ValueError, match="noise"):
         vscpid.identify(truth, excitation.record, fit=KEYS, noise={"x_m": 1e-6})
     with pytest.raises(ValueError, match="fit"):

@@ -208,6 +208,9 @@ def identify(
         raise TypeError(f"identify() takes a vscpid.Scenario, not {type(scenario).__name__}")
     if isinstance(fit, str):
         fit = [fit]
+    for option, value in (("starts", starts), ("seed", seed), ("threads", threads)):
+        if value is not None and int(value) < 0:
+            raise ValueError(f"{option} = {value}: must be >= 0")
     result = _vscpid.identify_records(
         scenario,
         _record_items(data, "data"),
@@ -307,6 +310,8 @@ def excite(
     (``noise_position_m``, ``noise_pressure_pa``, seeded by ``seed``). The piston is held
     near its start by a slow P loop. Runs with the GIL released; returns an `Excitation`.
     Options out of range raise ``ValueError`` naming the option."""
+    if int(seed) < 0:
+        raise ValueError(f"seed = {seed}: must be >= 0")
     if not isinstance(scenario, Scenario):
         raise TypeError(f"excite() takes a vscpid.Scenario, not {type(scenario).__name__}")
     return Excitation(
