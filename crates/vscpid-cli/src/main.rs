@@ -62,7 +62,8 @@ enum Command {
     Montecarlo(commands::montecarlo::Args),
     /// Merge the shard folders of one Monte Carlo study into the unsharded result.
     Merge(commands::merge::Args),
-    /// Tune the VSCPID gains for a metric subject to Theorem 1.
+    /// Tune a controller's gains under the valve's, the oil's and the loop's constraints, over a spread of plants.
+    #[command(long_about = commands::tune::LONG_ABOUT)]
     Tune(commands::tune::Args),
     /// Estimate plant parameters from measured records, with intervals and an identifiability report.
     #[command(long_about = commands::identify::LONG_ABOUT)]

@@ -53,7 +53,6 @@ pub mod sim;
 pub mod spec;
 pub mod stats;
 pub mod summary;
-pub mod tune;
 
 pub use error::StudyError;
 pub use exec::Evaluator;

@@ -1,0 +1,600 @@
+//! [`tune`]: the search, the robust objective and the constraint handling.
+//!
+//! **Objective.** The chosen metric of each plant run, aggregated over the in-sample plants as
+//! their mean, 90th percentile or worst case. Every candidate meets the same plants (common
+//! random numbers).
+//!
+//! **Constraints.** A candidate is feasible when, on at least `required_fraction` of the
+//! plants (all, by default), every enforced run constraint holds, and the nominal plant's
+//! Theorem 1 conditions (VS laws) and linearised margins hold. The optimiser minimises
+//! `objective / objective(start)` over feasible candidates and `PENALTY·(1 + violation)`
+//! over infeasible ones, where the violation is the mean over the plants of `ln(1 + s)` of
+//! each constraint's relative shortfall `s`, summed over the constraints: every feasible
+//! candidate beats every infeasible one, and among infeasible ones the cost falls towards the
+//! feasible set however far away it is (the logarithm keeps a shortfall of 100 times the limit
+//! from drowning the others, without flattening it).
+//!
+//! **Search.** Nelder–Mead (argmin) in the bounded internal coordinates of each key
+//! (`vscpid_identify::params`: logarithmic when the lower bound is positive), from the start
+//! and one vertex per key half a radian away, for a budget of evaluations; each evaluation
+//! runs the plants in parallel. Deterministic: nothing random but the plants, drawn from the
+//! seed.
+
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::neldermead::NelderMead;
+use rayon::prelude::*;
+use vscpid_sim::outcome::{run_classified, RunOutcome};
+use vscpid_sim::scenario::{ControllerSpec, Scenario};
+use vscpid_study::sim::MetricKind;
+
+use crate::constraints::{ConstraintObserver, Enforce, Limits, PlantLimits, RunConstraints, NAMES};
+use crate::error::TuneError;
+use crate::keys::TunedKeys;
+use crate::linear::{margins, LinearMargins};
+use crate::plants::{out_of_sample_seed, plants, PlantSpread};
+
+/// Cost of an infeasible candidate (plus its violation).
+pub const PENALTY: f64 = 1e6;
+
+/// Theorem 1's relative margins `[C1, C2, C3]` of a scenario's VS controller (supplied by the
+/// caller, so that tuning checks what `vscpid stability` prints).
+pub type Theorem1Fn<'a> = dyn Fn(&Scenario, usize) -> Result<[f64; 3], String> + Sync + 'a;
+
+/// How the metric is aggregated over the plants.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Aggregate {
+    /// The mean.
+    #[default]
+    Mean,
+    /// The 90th percentile.
+    P90,
+    /// The worst case.
+    Worst,
+}
+
+impl Aggregate {
+    /// From its name (`mean`, `p90`, `worst`).
+    pub fn from_name(s: &str) -> Option<Self> {
+        match s {
+            "mean" => Some(Self::Mean),
+            "p90" => Some(Self::P90),
+            "worst" => Some(Self::Worst),
+            _ => None,
+        }
+    }
+
+    /// Its name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mean => "mean",
+            Self::P90 => "p90",
+            Self::Worst => "worst",
+        }
+    }
+
+    fn of(self, v: &[f64]) -> f64 {
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        match self {
+            Self::Mean => v.iter().sum::<f64>() / v.len() as f64,
+            Self::Worst => v.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)),
+            Self::P90 => {
+                let mut s = v.to_vec();
+                s.sort_by(f64::total_cmp);
+                let r = 0.9 * (s.len() - 1) as f64;
+                let (i, f) = (r.floor() as usize, r.fract());
+                s[i] + f * (s[(i + 1).min(s.len() - 1)] - s[i])
+            }
+        }
+    }
+}
+
+/// What to tune and how.
+#[derive(Clone, Debug)]
+pub struct TuneOptions {
+    /// The controller's name (default: the first controller).
+    pub controller: Option<String>,
+    /// The controller keys to tune.
+    pub keys: Vec<String>,
+    /// Bounds per key; defaults from the plant ([`crate::keys`]).
+    pub bounds: BTreeMap<String, (f64, f64)>,
+    /// The metric minimised.
+    pub metric: MetricKind,
+    /// Its aggregation over the plants.
+    pub aggregate: Aggregate,
+    /// In-sample plants (1 for the nominal spread).
+    pub plants: usize,
+    /// Out-of-sample plants of the final check.
+    pub out_of_sample: usize,
+    /// The plants' seed.
+    pub seed: u64,
+    /// The budget of candidate evaluations.
+    pub evaluations: usize,
+    /// The constraints' limits.
+    pub limits: Limits,
+    /// The fraction of in-sample plants on which every run constraint must hold.
+    pub required_fraction: f64,
+}
+
+impl Default for TuneOptions {
+    fn default() -> Self {
+        Self {
+            controller: None,
+            keys: Vec::new(),
+            bounds: BTreeMap::new(),
+            metric: MetricKind::Rmse,
+            aggregate: Aggregate::Mean,
+            plants: 64,
+            out_of_sample: 200,
+            seed: 1,
+            evaluations: 60,
+            limits: Limits::default(),
+            required_fraction: 1.0,
+        }
+    }
+}
+
+/// One evaluated candidate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    /// The tuned keys' values.
+    pub values: Vec<f64>,
+    /// The aggregated metric over the plants that completed.
+    pub objective: f64,
+    /// The fraction of plants on which each constraint of [`NAMES`] holds (Theorem 1 and the
+    /// margins: 1 or 0, from the nominal plant; `NaN` where not applicable).
+    pub pass_fraction: [f64; 8],
+    /// Each constraint's worst relative margin over the plants.
+    pub worst_margin: [f64; 8],
+    /// Whether every enforced constraint holds.
+    pub feasible: bool,
+    /// The violation (0 when feasible).
+    pub violation: f64,
+    /// The nominal plant's linearised margins.
+    pub linear: Option<LinearMargins>,
+    /// The mean roughness over the plants (m/s of spool command).
+    pub mean_roughness_m_per_s: f64,
+    /// The plants run.
+    pub plants: usize,
+}
+
+impl Evaluation {
+    /// The enforced constraint with the smallest worst margin (the one that binds), with it.
+    pub fn binding(&self, enforce: &Enforce) -> Option<(&'static str, f64)> {
+        let on = enforced(enforce);
+        NAMES
+            .iter()
+            .zip(self.worst_margin)
+            .zip(on)
+            .filter(|((_, m), on)| *on && m.is_finite())
+            .map(|((n, m), _)| (*n, m))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+}
+
+fn enforced(e: &Enforce) -> [bool; 8] {
+    [
+        e.spool,
+        e.roughness,
+        e.pressures,
+        e.pressures,
+        e.stroke,
+        e.theorem1,
+        e.margins,
+        e.margins,
+    ]
+}
+
+/// The outcome of [`tune`].
+#[derive(Clone, Debug)]
+pub struct TuneResult {
+    /// The tuned keys.
+    pub keys: TunedKeys,
+    /// The start on the in-sample plants.
+    pub start: Evaluation,
+    /// The best feasible candidate on the in-sample plants.
+    pub best: Evaluation,
+    /// The start on the out-of-sample plants.
+    pub start_out_of_sample: Evaluation,
+    /// The best candidate on the out-of-sample plants.
+    pub best_out_of_sample: Evaluation,
+    /// Every evaluated candidate, in order (the start first).
+    pub history: Vec<Evaluation>,
+    /// Indices into `history` of the feasible candidates not dominated in (objective, mean
+    /// roughness).
+    pub pareto: Vec<usize>,
+    /// The tuned scenario (the base with the best values).
+    pub scenario: Scenario,
+    /// The metric.
+    pub metric: MetricKind,
+    /// Its aggregation.
+    pub aggregate: Aggregate,
+    /// The constraints' limits.
+    pub limits: Limits,
+}
+
+struct Evaluator<'a> {
+    keys: &'a TunedKeys,
+    base: &'a Scenario,
+    plants: &'a [Scenario],
+    options: &'a TuneOptions,
+    theorem1: Option<&'a Theorem1Fn<'a>>,
+    vs_law: bool,
+}
+
+/// The delay (whole samples) between a sample and the application of its output.
+pub fn delay_samples(_s: &Scenario) -> u32 {
+    0
+}
+
+impl Evaluator<'_> {
+    fn evaluate(&self, values: &[f64], plants: &[Scenario]) -> Result<Evaluation, TuneError> {
+        let o = self.options;
+        let l = &o.limits;
+        let idx = self.keys.controller;
+        let nominal = self.keys.apply(self.base, values)?;
+        let runs: Vec<(RunConstraints, f64, PlantLimits)> = plants
+            .par_iter()
+            .map(|p| -> Result<_, TuneError> {
+                let s = self.keys.apply(p, values)?;
+                let pl = PlantLimits::of(&s);
+                let mut obs = ConstraintObserver::new(pl.spool_stroke_m);
+                let r = run_classified(&s, idx, o.metric.needs(), &mut [&mut obs])?;
+                let completed = r.outcome == RunOutcome::Completed;
+                let metric = r
+                    .summary
+                    .as_ref()
+                    .filter(|_| completed)
+                    .and_then(|sum| o.metric.value(&sum.metrics).ok())
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(f64::NAN);
+                Ok((obs.result(completed), metric, pl))
+            })
+            .collect::<Result<_, _>>()?;
+        let n = runs.len() as f64;
+        let mut pass = [0.0; 8];
+        let mut worst = [f64::INFINITY; 8];
+        let mut shortfall = [0.0; 8];
+        for (rc, _, pl) in &runs {
+            for (c, m) in rc.margins(l, pl).into_iter().enumerate() {
+                if m >= 0.0 {
+                    pass[c] += 1.0 / n;
+                }
+                worst[c] = worst[c].min(m);
+                shortfall[c] += (-m).max(0.0).ln_1p() / n;
+            }
+        }
+        // Theorem 1 (VSCPID), on the nominal plant.
+        if self.vs_law {
+            if let Some(th) = self.theorem1 {
+                let m = th(&nominal, idx)
+                    .map(|m| m.iter().fold(f64::INFINITY, |a, b| a.min(*b)))
+                    .unwrap_or(f64::NEG_INFINITY);
+                let m = if m.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    m - l.theorem1_margin
+                };
+                pass[5] = if m >= 0.0 { 1.0 } else { 0.0 };
+                worst[5] = m;
+                shortfall[5] = (-m).clamp(0.0, 1e6).ln_1p();
+            }
+        }
+        if !(self.vs_law && self.theorem1.is_some()) {
+            pass[5] = f64::NAN;
+            worst[5] = f64::NAN;
+        }
+        let linear = margins(&nominal, idx, delay_samples(&nominal));
+        match linear {
+            Some(lm) => {
+                let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
+                let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
+                for (c, m) in [(6, gm), (7, pm)] {
+                    let m = if m.is_nan() { -1.0 } else { m };
+                    pass[c] = if m >= 0.0 { 1.0 } else { 0.0 };
+                    worst[c] = m;
+                    shortfall[c] = (-m).clamp(0.0, 1e6).ln_1p();
+                }
+            }
+            None => {
+                for c in [6, 7] {
+                    pass[c] = f64::NAN;
+                    worst[c] = f64::NAN;
+                }
+            }
+        }
+        let on = enforced(&l.enforce);
+        let mut feasible = true;
+        let mut violation = 0.0;
+        for c in 0..8 {
+            if !on[c] || pass[c].is_nan() {
+                continue;
+            }
+            let need = if c < 5 { o.required_fraction } else { 1.0 };
+            if pass[c] + 1e-12 < need {
+                feasible = false;
+                violation += shortfall[c].max(1e-6);
+            }
+        }
+        let metrics: Vec<f64> = runs.iter().map(|r| r.1).filter(|v| v.is_finite()).collect();
+        Ok(Evaluation {
+            values: values.to_vec(),
+            objective: o.aggregate.of(&metrics),
+            pass_fraction: pass,
+            worst_margin: worst,
+            feasible,
+            violation: if feasible { 0.0 } else { violation },
+            linear,
+            mean_roughness_m_per_s: runs.iter().map(|r| r.0.roughness_m_per_s).sum::<f64>() / n,
+            plants: runs.len(),
+        })
+    }
+}
+
+struct Cost<'a, 'b> {
+    ev: &'a Evaluator<'b>,
+    scale: f64,
+    history: &'a Mutex<Vec<Evaluation>>,
+    progress: &'a (dyn Fn(&str) + Sync),
+    budget: usize,
+}
+
+impl CostFunction for Cost<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, q: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        let values: Vec<f64> = self
+            .ev
+            .keys
+            .params
+            .iter()
+            .zip(q)
+            .map(|(p, q)| p.from_internal(*q))
+            .collect();
+        let mut h = self.history.lock().expect("no panic while held");
+        if h.len() >= self.budget {
+            // Out of budget: a constant the simplex will not move towards.
+            return Ok(f64::INFINITY);
+        }
+        drop(h);
+        let e = self
+            .ev
+            .evaluate(&values, self.ev.plants)
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))?;
+        let cost = if e.feasible && e.objective.is_finite() {
+            e.objective / self.scale
+        } else {
+            PENALTY * (1.0 + e.violation)
+        };
+        h = self.history.lock().expect("no panic while held");
+        h.push(e);
+        let best = h
+            .iter()
+            .filter(|e| e.feasible)
+            .map(|e| e.objective)
+            .fold(f64::INFINITY, f64::min);
+        (self.progress)(&format!(
+            "evaluation {}/{}: best feasible {}",
+            h.len(),
+            self.budget,
+            if best.is_finite() {
+                format!("{best:.4e}")
+            } else {
+                "none yet".into()
+            }
+        ));
+        Ok(cost)
+    }
+}
+
+/// Tunes `options.keys` of one controller of `base` over the plants of `spread`, then checks
+/// the start and the result on fresh out-of-sample plants.
+///
+/// # Errors
+/// [`TuneError`] for bad keys, bounds or options (before anything runs), and
+/// [`TuneError::Infeasible`] naming the closest candidate and its binding constraint when no
+/// candidate meets every constraint.
+pub fn tune(
+    base: &Scenario,
+    spread: &PlantSpread,
+    options: &TuneOptions,
+    theorem1: Option<&Theorem1Fn<'_>>,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<TuneResult, TuneError> {
+    let o = options;
+    if !(1..=100_000).contains(&o.plants) {
+        return Err(TuneError::option("--plants", o.plants, "in [1, 100000]"));
+    }
+    if o.out_of_sample > 100_000 {
+        return Err(TuneError::option(
+            "--out-of-sample",
+            o.out_of_sample,
+            "in [0, 100000]",
+        ));
+    }
+    if !(2..=100_000).contains(&o.evaluations) {
+        return Err(TuneError::option(
+            "--evaluations",
+            o.evaluations,
+            "in [2, 100000]",
+        ));
+    }
+    if !(o.required_fraction > 0.0 && o.required_fraction <= 1.0) {
+        return Err(TuneError::option(
+            "--required-fraction",
+            o.required_fraction,
+            "in (0, 1]",
+        ));
+    }
+    let l = &o.limits;
+    for (name, v) in [
+        ("--spool-at-stop", l.spool_at_stop_fraction),
+        ("--roughness", l.roughness_strokes_per_s),
+        ("--pressure-margin", l.pressure_floor_margin),
+        ("--max-pressure", l.max_pressure_fraction),
+        ("--gain-margin", l.gain_margin_db),
+        ("--phase-margin", l.phase_margin_deg),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(TuneError::option(name, v, "a finite value >= 0"));
+        }
+    }
+    base.validate()?;
+    let keys = TunedKeys::new(base, o.controller.as_deref(), &o.keys, &o.bounds)?;
+    if let Some(why) = o.metric.undefined_for(base) {
+        return Err(TuneError::option("--metric", o.metric.name(), why));
+    }
+    // Theorem 1 is the VSCPID law's theorem.
+    let vs_law = matches!(base.controllers[keys.controller], ControllerSpec::Vscpid(_));
+    let in_sample = plants(base, spread, o.plants, o.seed)?;
+    let ev = Evaluator {
+        keys: &keys,
+        base,
+        plants: &in_sample,
+        options: o,
+        theorem1,
+        vs_law,
+    };
+    let start_values = keys.starts();
+    let start = ev.evaluate(&start_values, &in_sample)?;
+    progress(&format!(
+        "start: {} {} = {:.4e} on {} plants, {}",
+        o.aggregate.name(),
+        o.metric.name(),
+        start.objective,
+        start.plants,
+        if start.feasible {
+            "feasible"
+        } else {
+            "infeasible"
+        }
+    ));
+    let scale = if start.objective.is_finite() && start.objective > 0.0 {
+        start.objective
+    } else {
+        1.0
+    };
+    let history = Mutex::new(vec![start.clone()]);
+    let q0: Vec<f64> = keys
+        .params
+        .iter()
+        .zip(&start_values)
+        .map(|(p, v)| p.to_internal(*v))
+        .collect();
+    let mut simplex = vec![q0.clone()];
+    for i in 0..q0.len() {
+        let mut v = q0.clone();
+        // Towards the middle of the bounds from a start near a bound.
+        let toward = if (q0[i] - 2.0 * std::f64::consts::PI) > 0.5 {
+            -0.5
+        } else {
+            0.5
+        };
+        v[i] += toward;
+        simplex.push(v);
+    }
+    let cost = Cost {
+        ev: &ev,
+        scale,
+        history: &history,
+        progress,
+        budget: o.evaluations,
+    };
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-6)
+        .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
+    let _ = Executor::new(cost, solver)
+        .configure(|s| s.max_iters(o.evaluations as u64))
+        .run()
+        .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
+    let history = history.into_inner().expect("no panic while held");
+    let best = history
+        .iter()
+        .filter(|e| e.feasible && e.objective.is_finite())
+        .min_by(|a, b| a.objective.total_cmp(&b.objective))
+        .cloned();
+    let Some(best) = best else {
+        let closest = history
+            .iter()
+            .min_by(|a, b| a.violation.total_cmp(&b.violation))
+            .expect("the start is in the history");
+        let (name, m) = closest.binding(&l.enforce).unwrap_or(("?", f64::NAN));
+        let values: Vec<String> = keys
+            .params
+            .iter()
+            .zip(&closest.values)
+            .map(|(p, v)| format!("{} = {v:.6e}", p.key))
+            .collect();
+        let violated: Vec<String> = NAMES
+            .iter()
+            .zip(closest.pass_fraction)
+            .zip(enforced(&l.enforce))
+            .filter(|((_, f), on)| *on && f.is_finite() && *f < o.required_fraction)
+            .map(|((n, f), _)| format!("{n} (met on {:.0} % of the plants)", 100.0 * f))
+            .collect();
+        return Err(TuneError::Infeasible(format!(
+            "no candidate of {} meets every constraint; the closest is {} with {} violated, the binding one {name} at a relative margin of {m:+.3}: relax that limit, widen the bounds, or tune other keys",
+            history.len(),
+            values.join(", "),
+            if violated.is_empty() { "nothing".to_string() } else { violated.join(", ") }
+        )));
+    };
+    let pareto = pareto_front(&history);
+    let oos = plants(
+        base,
+        spread,
+        o.out_of_sample.max(1),
+        out_of_sample_seed(o.seed),
+    )?;
+    let oos: Vec<Scenario> = if o.out_of_sample == 0 {
+        Vec::new()
+    } else {
+        oos
+    };
+    let (start_out_of_sample, best_out_of_sample) = if oos.is_empty() {
+        (start.clone(), best.clone())
+    } else {
+        progress(&format!("out-of-sample check on {} plants", oos.len()));
+        (
+            ev.evaluate(&start_values, &oos)?,
+            ev.evaluate(&best.values, &oos)?,
+        )
+    };
+    let scenario = keys.apply(base, &best.values)?;
+    Ok(TuneResult {
+        keys,
+        start,
+        best,
+        start_out_of_sample,
+        best_out_of_sample,
+        history,
+        pareto,
+        scenario,
+        metric: o.metric,
+        aggregate: o.aggregate,
+        limits: o.limits,
+    })
+}
+
+/// Indices of the feasible candidates not dominated in (objective, mean roughness), sorted by
+/// objective.
+fn pareto_front(h: &[Evaluation]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..h.len())
+        .filter(|&i| h[i].feasible && h[i].objective.is_finite())
+        .collect();
+    idx.sort_by(|&a, &b| h[a].objective.total_cmp(&h[b].objective));
+    let mut front = Vec::new();
+    let mut best_rough = f64::INFINITY;
+    for i in idx {
+        if h[i].mean_roughness_m_per_s < best_rough {
+            best_rough = h[i].mean_roughness_m_per_s;
+            front.push(i);
+        }
+    }
+    front
+}
