@@ -465,7 +465,15 @@ where
             let Some(&law) = l.prepared.law(l.index) else {
                 return lane_by_lane(chunk, needs);
             };
-            match LoopCore::new(l.plants.len(), x0, l.prepared.sensing(), law, config) {
+            let options = l.prepared.loop_options();
+            match LoopCore::new(
+                l.plants.len(),
+                x0,
+                l.prepared.sensing(),
+                law,
+                config,
+                options,
+            ) {
                 Ok(core) => cores.push(core),
                 // The configuration is the prepared scenario's, validated; no lane is batched
                 // if it were not.
@@ -487,8 +495,12 @@ where
     // With the laws in lane form and runs that share their metrics' configuration but for the
     // load event (`MetricLanes::try_new`), the rest of each sample is in lane form too and no
     // record is built.
-    let metric_lanes = lane_laws
-        .is_some()
+    // A delay or the pressure-based acceleration (`LoopOptions`) is in the lanes' own loop code:
+    // their samples end lane by lane.
+    let loop_options = lanes
+        .iter()
+        .any(|l| l.prepared.scenario().sensing.has_loop_options());
+    let metric_lanes = (lane_laws.is_some() && !loop_options)
         .then(|| MetricLanes::<L>::try_new(&metrics_configs))
         .flatten();
     let lane_tail = metric_lanes.is_some();
@@ -496,7 +508,7 @@ where
     let mut loops = metric_lanes.map(|m| LoopLanes::<L>::new(&config, &bounds, m));
     let all_ideal = lanes
         .iter()
-        .all(|l| matches!(l.prepared.scenario().sensing, SensingSpec::Ideal));
+        .all(|l| matches!(l.prepared.scenario().sensing, SensingSpec::Ideal { .. }));
     let mut signals = SignalLanes::<f64, L>::zeros();
     // Each lane's measurement of the sample, between its sensing and its record (`sensed`;
     // only where records are built).

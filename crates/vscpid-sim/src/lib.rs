@@ -63,4 +63,4 @@ pub use scenario::{
     OutputUnit, PreparedScenario, RunSummary, Scenario, ScenarioLaw, ScenarioSimulation,
 };
 pub use sensing::Sensing;
-pub use simulation::Simulation;
+pub use simulation::{LoopOptions, Simulation};

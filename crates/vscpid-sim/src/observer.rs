@@ -25,9 +25,11 @@ pub struct SampleRecord {
     pub plant: PlantOutputs,
     /// What the controller saw.
     pub measured: Measured,
-    /// The controller output computed at `t_k` (held until `t_{k+1}`).
+    /// The controller output computed at `t_k` (applied from `t_{k+d}` with a delay of `d`
+    /// samples, at once without one).
     pub control: ControlOutput<f64>,
-    /// The spool command `xv = u * spool_m_per_unit` applied from `t_k` (m).
+    /// The spool command `xv = u * spool_m_per_unit` applied from `t_k` (m): of this sample's
+    /// output, or with a delay of `d` samples of the output of `t_{k-d}` (0 for `k < d`).
     pub spool_command_m: f64,
     /// The load force at `t_k` (N).
     pub load_force_n: f64,

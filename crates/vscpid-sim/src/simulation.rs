@@ -5,8 +5,11 @@
 //!    steps under the spool command held since `t_{k-1}` (zero-order hold) and the load evaluated
 //!    continuously inside the right-hand side;
 //! 2. the plant schedule advances to the phase active at `t_k`; the true outputs are read, the
-//!    reference is evaluated, the sensor measures, the controller computes `u_k`, and the spool
-//!    command `xv_k = u_k * spool_m_per_unit` is held from `t_k`;
+//!    reference is evaluated, the sensor measures (with `acceleration = "pressures"` the
+//!    acceleration is then estimated from the measured pressures: [`LoopOptions`]), the
+//!    controller computes `u_k`, and the spool command `xv_k = u_k * spool_m_per_unit` is held
+//!    from `t_k`; with a delay of `d` samples ([`LoopOptions::delay_samples`]) the command held
+//!    from `t_k` is `xv_{k-d}` instead (0, the valve closed, for `k < d`);
 //! 3. the [`SampleRecord`] of `t_k` is returned.
 //!
 //! After the record of `t_k` is returned, [`Simulation::state`] is the plant state at `t_k`.
@@ -22,7 +25,49 @@ use crate::error::SimError;
 use crate::observer::SampleRecord;
 use crate::reference::{Reference, ReferenceSample};
 use crate::runner::{PlantPhase, RunConfig, RunStats};
-use crate::sensing::Sensing;
+use crate::sensing::{PressureAcceleration, Sensing};
+
+/// What a loop does around its sensor and controller (a scenario's `[sensing]` options).
+///
+/// The default (no delay, the sensor's acceleration) is the plain sampled-data loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoopOptions {
+    /// Whole samples between a controller output and its application: the output computed at
+    /// sample `k` is held from sample `k + delay_samples` on; before the first output arrives
+    /// the applied spool command is 0 (valve closed).
+    pub delay_samples: u32,
+    /// When set, the acceleration given to the controller (and recorded as measured) is this
+    /// design model's estimate from the measured pressures, velocity and position.
+    pub pressure_acceleration: Option<PressureAcceleration>,
+}
+
+/// The spool commands computed but not yet applied: a ring of `d` commands (m), all 0 at the
+/// start (the valve closed until the first output arrives).
+#[derive(Clone, Debug)]
+struct SpoolDelay {
+    ring: Box<[f64]>,
+    next: usize,
+}
+
+impl SpoolDelay {
+    fn new(samples: u32) -> Option<Self> {
+        (samples > 0).then(|| Self {
+            ring: vec![0.0; samples as usize].into_boxed_slice(),
+            next: 0,
+        })
+    }
+
+    /// Stores the command computed now and returns the one computed `d` samples ago.
+    #[inline]
+    fn push(&mut self, spool_m: f64) -> f64 {
+        let applied = std::mem::replace(&mut self.ring[self.next], spool_m);
+        self.next += 1;
+        if self.next == self.ring.len() {
+            self.next = 0;
+        }
+        applied
+    }
+}
 
 /// Where the load force comes from.
 #[derive(Clone, Copy)]
@@ -124,6 +169,8 @@ pub(crate) struct LoopCore<C, const N: usize> {
     failed: bool,
     load_override: Option<f64>,
     reference_override: Option<ReferenceSample>,
+    delay: Option<SpoolDelay>,
+    pressure_acceleration: Option<PressureAcceleration>,
 }
 
 impl<C, const N: usize> LoopCore<C, N>
@@ -136,6 +183,7 @@ where
         sensing: Sensing,
         controller: C,
         config: RunConfig,
+        options: LoopOptions,
     ) -> Result<Self, SimError> {
         crate::runner::check_loop(plants_len, &config)?;
         Ok(Self {
@@ -154,6 +202,8 @@ where
             failed: false,
             load_override: None,
             reference_override: None,
+            delay: SpoolDelay::new(options.delay_samples),
+            pressure_acceleration: options.pressure_acceleration,
         })
     }
 
@@ -255,7 +305,10 @@ where
     ) -> Sensed {
         self.held.load_force_n = f;
         self.held.load_force_rate_n_per_s = df;
-        let measured = self.sensing.measure(truth);
+        let mut measured = self.sensing.measure(truth);
+        if let Some(model) = &self.pressure_acceleration {
+            measured.acceleration_m_s2 = model.of_measured(&measured);
+        }
         let signals = TrackingSignals {
             reference_position: reference_sample.position_m,
             reference_velocity: reference_sample.velocity_m_s,
@@ -294,7 +347,8 @@ where
     }
 
     /// The part of [`LoopCore::complete`] that changes the loop: counters, the held spool
-    /// command, the next sample; returns the sample's index, instant and spool command (m).
+    /// command, the next sample; returns the sample's index, instant and the spool command (m)
+    /// applied from this sample on (the one computed `delay_samples` samples ago).
     #[inline]
     fn advance(&mut self, out: &ControlOutput<f64>) -> (u64, f64, f64) {
         let k = self.next;
@@ -305,7 +359,10 @@ where
         if out.saturated {
             self.stats.saturated_samples += 1;
         }
-        let spool = out.u * self.spool_m_per_unit;
+        let mut spool = out.u * self.spool_m_per_unit;
+        if let Some(delay) = &mut self.delay {
+            spool = delay.push(spool);
+        }
         self.stats.max_abs_spool_command_m = self.stats.max_abs_spool_command_m.max(spool.abs());
         self.held.spool_command_m = spool;
         self.stats.samples += 1;
@@ -557,13 +614,28 @@ where
         config: RunConfig,
     ) -> Result<Self, SimError> {
         Ok(Self {
-            core: LoopCore::new(plants.len(), x0, sensing, controller, config)?,
+            core: LoopCore::new(
+                plants.len(),
+                x0,
+                sensing,
+                controller,
+                config,
+                LoopOptions::default(),
+            )?,
             env: Env {
                 plants,
                 reference,
                 disturbance,
             },
         })
+    }
+
+    /// The same loop with `options` (a delay, the pressure-based acceleration); call it before
+    /// the first step.
+    pub fn with_options(mut self, options: LoopOptions) -> Self {
+        self.core.delay = SpoolDelay::new(options.delay_samples);
+        self.core.pressure_acceleration = options.pressure_acceleration;
+        self
     }
 
     /// Takes the next controller sample (integrating up to it first) and returns its record.
@@ -647,5 +719,23 @@ where
     /// The sensor and the controller, as they are after the steps taken.
     pub fn into_parts(self) -> (Sensing, C) {
         self.core.into_parts()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SpoolDelay;
+
+    #[test]
+    fn the_spool_delay_returns_each_command_d_pushes_later_after_zeros() {
+        assert!(SpoolDelay::new(0).is_none());
+        for d in 1..5 {
+            let mut delay = SpoolDelay::new(d).unwrap();
+            for k in 0..20 {
+                let got = delay.push(k as f64 + 1.0);
+                let want = if k < d { 0.0 } else { (k - d) as f64 + 1.0 };
+                assert_eq!(got, want, "d = {d}, k = {k}");
+            }
+        }
     }
 }

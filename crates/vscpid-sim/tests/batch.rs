@@ -29,6 +29,8 @@ fn variant(j: usize, load_time_s: f64) -> Scenario {
             pressure_sensing: false,
             pressure_noise_std_pa: 1e4,
             seed: j as u64,
+            delay_samples: 0,
+            acceleration: vscpid_sim::sensing::AccelerationSource::Differentiate,
         };
     }
     if j == 5 {

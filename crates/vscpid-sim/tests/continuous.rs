@@ -304,6 +304,8 @@ fn the_continuous_mode_of_a_scenario_is_run_continuous() {
         pressure_sensing: false,
         pressure_noise_std_pa: 1e4,
         seed: 0,
+        delay_samples: 0,
+        acceleration: vscpid_sim::sensing::AccelerationSource::Differentiate,
     };
     let e = noisy.validate().unwrap_err();
     assert!(e.to_string().contains("sample.mode"), "{e}");

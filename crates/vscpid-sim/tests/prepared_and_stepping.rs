@@ -30,6 +30,8 @@ fn stateful() -> Scenario {
         pressure_sensing: true,
         pressure_noise_std_pa: 1e4,
         seed: 7,
+        delay_samples: 0,
+        acceleration: vscpid_sim::sensing::AccelerationSource::Differentiate,
     };
     s.disturbance = vec![
         DisturbanceSpec::LoadStep {

@@ -130,6 +130,8 @@ fn non_default_values_round_trip() {
         pressure_sensing: true,
         pressure_noise_std_pa: 3e4,
         seed: 9,
+        delay_samples: 0,
+        acceleration: vscpid_sim::sensing::AccelerationSource::Differentiate,
     };
     s.reference = ReferenceSpec::SmoothStep {
         start_s: 0.1,

@@ -746,7 +746,7 @@ mod tests {
         let sampler = crate::sampling::Sampler::new(spec.clone(), 5);
         let samples: Vec<Sample> = (0..11).map(|i| sampler.sample(i)).collect();
         for sensing in [
-            SensingSpec::Ideal,
+            SensingSpec::default(),
             SensingSpec::Realistic {
                 position_noise_std_m: 1e-6,
                 position_resolution_m: 1e-6,
@@ -754,6 +754,8 @@ mod tests {
                 pressure_sensing: false,
                 pressure_noise_std_pa: 1e4,
                 seed: 0,
+                delay_samples: 0,
+                acceleration: vscpid_sim::sensing::AccelerationSource::Differentiate,
             },
         ] {
             let mut s = base.clone();

@@ -72,7 +72,7 @@ fn builtin_static() -> Scenario {
         sample: SampleSpec::default(),
         plant: PlantSection::default(),
         uncertainty: ParameterScaling::default(),
-        sensing: SensingSpec::Ideal,
+        sensing: SensingSpec::default(),
         reference: ReferenceSpec::Step {
             time_s: 0.0,
             initial_m: 0.0,

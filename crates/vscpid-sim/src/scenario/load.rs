@@ -135,14 +135,24 @@ impl Scenario {
 /// Rejects every key of `input` that the parsed scenario does not have. Serde's
 /// `deny_unknown_fields` covers the plain tables and the struct variants, but not the unit
 /// variants of a `kind` (`[sensing] kind = "ideal"` took any other key silently);
-/// [`Scenario::to_toml_string`] writes every key of the variant each `kind` picks, so a key
-/// absent from it is unknown. The error names the table (with its `kind`), the key and the
+/// [`Scenario::to_toml_string`] writes every key of the variant each `kind` picks (`[sensing]`'s
+/// `delay_samples` and `acceleration` when they differ from their defaults, so those two are
+/// known keys in any case), so a key absent from it is unknown. The error names the table (with its `kind`), the key and the
 /// allowed keys.
 fn check_known_keys(input: &toml::Table, parsed: &Scenario) -> Result<(), ScenarioError> {
     // Serialisation cannot fail for a parsed scenario; if it ever did, serde's checks remain.
-    let Ok(toml::Value::Table(known)) = toml::Value::try_from(parsed) else {
+    let Ok(toml::Value::Table(mut known)) = toml::Value::try_from(parsed) else {
         return Ok(());
     };
+    // `[sensing]`'s loop options are written only away from their defaults; a file may state
+    // the defaults.
+    if let Some(toml::Value::Table(sensing)) = known.get_mut("sensing") {
+        for key in ["delay_samples", "acceleration"] {
+            sensing
+                .entry(key)
+                .or_insert_with(|| toml::Value::Boolean(false));
+        }
+    }
     unknown_keys(input, &known, "")
 }
 
@@ -195,11 +205,20 @@ mod tests {
     #[test]
     fn unknown_keys_of_every_variant_are_rejected() {
         let e = err("[sensing]\nkind = \"ideal\"\nposition_noise_std_m = 1e-6\n");
-        assert_eq!(
-            e,
-            "unknown key `position_noise_std_m` in [sensing (kind = \"ideal\")]: allowed keys \
-             are kind"
+        // Ideal sensing is a struct variant (its loop options): serde's own check.
+        assert!(
+            e.contains(
+                "`[sensing]`): unknown field `position_noise_std_m`, expected \
+                        `delay_samples` or `acceleration`"
+            ),
+            "{e}"
         );
+        // The loop options at their defaults (not written by a dump) are known keys.
+        let s = Scenario::from_toml_str(
+            "[sensing]\nkind = \"ideal\"\ndelay_samples = 0\nacceleration = \"differentiate\"\n",
+        )
+        .unwrap();
+        assert_eq!(s.sensing, crate::sensing::SensingSpec::default());
         let e = err("[plant.twochamber.valve_dynamics]\nkind = \"none\"\ntime_constant_s = 1\n");
         assert!(
             e.contains("`time_constant_s` in [plant.twochamber.valve_dynamics (kind = \"none\")]"),

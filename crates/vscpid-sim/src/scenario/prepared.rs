@@ -15,8 +15,8 @@ use crate::metrics::{MetricNeeds, MetricsConfig};
 use crate::observer::{Fanout, MetricsObserver, Observer, SampleRecord};
 use crate::reference::{Reference, ReferenceSample};
 use crate::runner::{drive, PlantPhase, RunConfig, RunStats};
-use crate::sensing::Sensing;
-use crate::simulation::{Env, LoopCore, Simulation};
+use crate::sensing::{AccelerationSource, PressureAcceleration, Sensing};
+use crate::simulation::{Env, LoopCore, LoopOptions, Simulation};
 
 /// A validated scenario with everything its runs share already built.
 ///
@@ -121,6 +121,18 @@ impl PreparedScenario {
         Sensing::from_spec(&self.scenario.sensing, self.run_config.sample_period_s())
     }
 
+    /// What the loop of a run does around its sensor and controller (`[sensing]`'s
+    /// `delay_samples` and `acceleration`; the pressure-based acceleration with the design
+    /// model of the nominal `[plant.twochamber]` parameters, before `[uncertainty]`).
+    pub fn loop_options(&self) -> LoopOptions {
+        let sensing = &self.scenario.sensing;
+        LoopOptions {
+            delay_samples: sensing.delay_samples(),
+            pressure_acceleration: (sensing.acceleration() == AccelerationSource::Pressures)
+                .then(|| PressureAcceleration::from_spec(&self.scenario.plant.twochamber)),
+        }
+    }
+
     fn check_index(&self, index: usize) -> Result<&ScenarioLaw, SimError> {
         self.laws.get(index).ok_or(SimError::NoSuchController {
             index,
@@ -202,7 +214,8 @@ impl PreparedScenario {
             self.sensing(),
             law,
             self.run_config,
-        )?;
+        )?
+        .with_options(self.loop_options());
         drive(&mut sim, observers)
     }
 
@@ -287,6 +300,7 @@ impl<R: Borrow<PreparedScenario>> ScenarioSimulation<R> {
                 p.sensing(),
                 law,
                 p.run_config,
+                p.loop_options(),
             )?),
             ScenarioPlants::TwoChamber(plants) => Core::TwoChamber(LoopCore::new(
                 plants.len(),
@@ -294,6 +308,7 @@ impl<R: Borrow<PreparedScenario>> ScenarioSimulation<R> {
                 p.sensing(),
                 law,
                 p.run_config,
+                p.loop_options(),
             )?),
         };
         Ok(Self {

@@ -10,7 +10,7 @@ use crate::check::{finite, invalid, non_neg, pos};
 use crate::disturbance::DisturbanceSpec;
 use crate::error::ScenarioError;
 use crate::reference::Reference;
-use crate::sensing::SensingSpec;
+use crate::sensing::{AccelerationSource, SensingSpec};
 
 impl SensingSpec {
     /// Checks `[sensing]` for a controller sampled at `sample_rate_hz`.
@@ -18,6 +18,27 @@ impl SensingSpec {
     /// # Errors
     /// [`ScenarioError::Invalid`] naming `sensing.<key>`.
     pub fn validate(&self, sample_rate_hz: f64) -> Result<(), ScenarioError> {
+        let d = self.delay_samples();
+        if d > Self::MAX_DELAY_SAMPLES {
+            return Err(invalid(
+                "sensing.delay_samples",
+                d,
+                "an integer in [0, 1000] (controller samples)",
+            ));
+        }
+        if let SensingSpec::Realistic {
+            pressure_sensing: false,
+            acceleration: AccelerationSource::Pressures,
+            ..
+        } = *self
+        {
+            return Err(invalid(
+                "sensing.acceleration",
+                "\"pressures\"",
+                "\"differentiate\" unless sensing.pressure_sensing = true (the estimate needs \
+                 the measured chamber pressures)",
+            ));
+        }
         if let SensingSpec::Realistic {
             position_noise_std_m,
             position_resolution_m,
@@ -180,13 +201,24 @@ impl Scenario {
             }
         }
         self.sensing.validate(r)?;
+        if self.sensing.acceleration() == AccelerationSource::Pressures
+            && self.plant.model != PlantModelKind::Twochamber
+        {
+            return Err(invalid(
+                "sensing.acceleration",
+                "\"pressures\"",
+                "\"differentiate\" unless plant.model = \"twochamber\" (the paper model has no \
+                 chamber pressures)",
+            ));
+        }
         if self.sample.mode == super::schema::SampleMode::Continuous
-            && self.sensing != crate::sensing::SensingSpec::Ideal
+            && self.sensing != SensingSpec::default()
         {
             return Err(invalid(
                 "sample.mode",
                 "continuous",
-                "\"sampled\" unless [sensing] is ideal (the continuous reading measures ideally)",
+                "\"sampled\" unless [sensing] is ideal without delay_samples or acceleration \
+                 (the continuous reading measures ideally, at once)",
             ));
         }
         self.reference.validate_values(r)?;
