@@ -564,7 +564,10 @@ mod tests {
 
     #[test]
     fn a_missing_column_is_named_with_the_nearest_one() {
-        let text = format!("tme_s,spool_m,position_m\n{}", rows(30, |i| format!("{i},0,0")));
+        let text = format!(
+            "tme_s,spool_m,position_m\n{}",
+            rows(30, |i| format!("{i},0,0"))
+        );
         let e = csv(&text).unwrap_err().to_string();
         assert!(e.contains("r.csv"), "{e}");
         assert!(e.contains("no column `time_s`"), "{e}");
