@@ -24,7 +24,9 @@
 //!   together too (`metrics::MetricLanes`: every metric group)
 //!   (`loop_lanes::LoopLanes`) and no record is built; with ideal sensing in every lane the laws'
 //!   signals come from the lanes' kinematics ([`vscpid_plant::PlantLanes::kinematics`]) without
-//!   a per-lane step at all.
+//!   a per-lane step at all. A lane whose `[sensing]` has a delay or the pressure-based
+//!   acceleration ([`crate::LoopOptions`]) keeps its sample in the loop's own code (the first
+//!   two forms), where those live.
 //!
 //! **Same bits.** Every lane gives exactly the result of [`PreparedScenario::run`] for that
 //! scenario and controller (metrics, counters, failure time and message): the integration

@@ -5,7 +5,8 @@
 //!    the reference is evaluated at `t_k`, the sensor produces the measured signals;
 //! 2. the controller computes `u_k` (controller units) and the spool command
 //!    `xv_k = u_k * spool_m_per_unit` ([`RunConfig::output_unit`]) is held (zero-order hold)
-//!    on `[t_k, t_{k+1})`; there is no computation delay;
+//!    on `[t_k, t_{k+1})`; there is no computation delay unless the loop has one
+//!    ([`crate::LoopOptions`]: `xv_{k-d}` held instead, 0 for `k < d`);
 //! 3. the observers receive the [`SampleRecord`](crate::observer::SampleRecord);
 //! 4. the plant is integrated from `t_k` to `t_{k+1}` with `substeps` RK4 steps that land exactly
 //!    on `t_{k+1}` ([`vscpid_ode::integrate_rk4`]). The load force is evaluated continuously inside
