@@ -235,8 +235,8 @@ fn a_study_with_some_failed_runs_says_how_many_and_why() {
     );
 }
 
-/// Item 5: unknown keys in the table of a unit variant (`[sensing] kind = "ideal"`), and a
-/// `kind` typo, are errors naming the table, the key and the allowed keys (one line each).
+/// Unknown keys in the table of a variant (`[sensing] kind = "ideal"`), and a `kind` typo, are
+/// errors naming the table, its line, the key and the allowed keys (one line each).
 #[test]
 fn unknown_keys_in_every_variant_are_errors() {
     let t = tempfile::tempdir().unwrap();
@@ -245,8 +245,8 @@ fn unknown_keys_in_every_variant_are_errors() {
             "kind = \"ideal\"",
             "kind = \"ideal\"\nposition_noise_std_m = 1e-6",
             &[
-                "unknown key `position_noise_std_m` in [sensing (kind = \"ideal\")]",
-                "allowed keys are kind",
+                "line 75, column 1 (`[sensing]`): unknown field `position_noise_std_m`",
+                "expected `delay_samples` or `acceleration`",
             ][..],
         ),
         (
@@ -286,20 +286,23 @@ fn errors_point_the_right_way() {
         &[
             "tune",
             "paper-static",
+            "--tune",
+            "kp",
             "--metric",
             "phase_lag",
-            "--iterations",
-            "2",
+            "--out",
+            t.path().join("t").to_str().unwrap(),
         ],
         120,
     );
     assert_error(
         &out,
         &[
-            "`--metric` = phase_lag",
+            "--metric = phase_lag",
             "undefined for a step (set-point) reference",
         ],
     );
+    assert!(!t.path().join("t").exists());
     let out = vscpid(
         &[
             "reproduce",
@@ -319,33 +322,36 @@ fn errors_point_the_right_way() {
         &[
             "tune",
             "paper-dynamic",
+            "--tune",
+            "kp",
             "--min-margin",
             "-0.1",
-            "--iterations",
-            "1",
+            "--out",
+            t.path().join("t").to_str().unwrap(),
         ],
         120,
     );
-    assert_error(&out, &["`--min-margin` = -0.1", "[0, 1)"]);
-    // An unwritable --write-scenario fails before the tuning (which would print gains).
+    assert_error(&out, &["--min-margin = -0.1", "[0, 1)"]);
+    // An --out that is a file fails before the tuning (which would print gains).
     let start = Instant::now();
+    let file = t.path().join("a-file");
+    std::fs::write(&file, "mine").unwrap();
     let out = vscpid(
         &[
             "tune",
             "paper-dynamic",
-            "--iterations",
-            "50",
-            "--write-scenario",
-            t.path()
-                .join("missing")
-                .join("tuned.toml")
-                .to_str()
-                .unwrap(),
+            "--tune",
+            "kp",
+            "--evaluations",
+            "500",
+            "--out",
+            file.to_str().unwrap(),
         ],
         120,
     );
-    assert_error(&out, &["--write-scenario", "tuned.toml"]);
+    assert_error(&out, &["a-file", "not a folder"]);
     assert_eq!(out.stdout, "", "tuning ran: {out:?}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
     assert!(start.elapsed() < Duration::from_secs(20));
 }
 

@@ -5,7 +5,8 @@
 //! (m/s of piston per m of spool) makes a proportional position loop `xv = K·e` cross over at
 //! `ω_c = K·Kv`. The reference gain `K_ref` puts `ω_c` at a quarter of the slower of the
 //! hydraulic natural frequency at mid-stroke, `ω_h = √(β(A1²/V1 + A2²/V2)/M)`, and the valve's
-//! bandwidth. `kp` (and a VS law's `kp`) defaults to `[K_ref/10, 10·K_ref]` in controller units,
+//! bandwidth. `kp` (and a VS law's `kp`) defaults to `[K_ref/100, 10·K_ref]` in controller units
+//! (the lightly damped resonance of a cylinder at the valve's null often admits far less),
 //! widened to contain the start; `ki` and `kd` (which may vanish) to `[0, K_ref·ω_c]` and
 //! `[0, 4·K_ref/ω_c]`, widened to ten times the start; other keys to `[start/10, 10·start]`.
 
@@ -210,7 +211,7 @@ impl TunedKeys {
             let (lower, upper) = match bounds.get(key) {
                 Some(b) => *b,
                 None => match (key, start > 0.0) {
-                    ("kp", _) => ((k_ref / 10.0).min(start), (10.0 * k_ref).max(start)),
+                    ("kp", _) => ((k_ref / 100.0).min(start), (10.0 * k_ref).max(start)),
                     // Integral and derivative action may vanish.
                     ("ki", _) => (0.0, (k_ref * wc).max(10.0 * start)),
                     ("kd", _) => (0.0, (4.0 * k_ref / wc).max(10.0 * start)),

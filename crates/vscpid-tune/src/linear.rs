@@ -129,7 +129,7 @@ pub fn margins(scenario: &Scenario, index: usize, delay_samples: u32) -> Option<
     let ts = 1.0 / s.sample.rate_hz;
     let delay = ts * (delay_samples as f64 + 0.5);
     let nyquist = PI / ts;
-    let n = 4000;
+    let n = 2000;
     let (w0, w1) = (1e-2f64, nyquist);
     let mut prev: Option<(f64, f64, f64)> = None; // (w, |L|, unwrapped phase)
     let mut out = LinearMargins {

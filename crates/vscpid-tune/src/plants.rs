@@ -142,6 +142,22 @@ pub fn plants(
     }
 }
 
+/// The spread's nominal plant: the identified estimates written into `base`, or `base`.
+///
+/// # Errors
+/// [`TuneError::Identify`] when an identified key is not a parameter of `base`'s plant.
+pub fn center(base: &Scenario, spread: &PlantSpread) -> Result<Scenario, TuneError> {
+    match spread {
+        PlantSpread::Identified(params) => {
+            let keys: Vec<String> = params.iter().map(|p| p.key.clone()).collect();
+            let space = ParameterSpace::new(base, &keys, &Default::default(), &Default::default())?;
+            let values: Vec<f64> = params.iter().map(|p| p.estimate).collect();
+            Ok(space.scenario_at(&values)?)
+        }
+        _ => Ok(base.clone()),
+    }
+}
+
 /// The seed of the out-of-sample plants of a tuning seeded with `seed`.
 pub fn out_of_sample_seed(seed: u64) -> u64 {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6f75_745f_6f66_5f73);

@@ -5,8 +5,9 @@
 //! random numbers).
 //!
 //! **Constraints.** A candidate is feasible when, on at least `required_fraction` of the
-//! plants (all, by default), every enforced run constraint holds, and the nominal plant's
-//! Theorem 1 conditions (VS laws) and linearised margins hold. The optimiser minimises
+//! plants (all, by default), every enforced run constraint holds, and the spread's nominal
+//! plant (the identified estimates, or the scenario's plant) meets the Theorem 1 conditions
+//! (VSCPID) and the linearised margins. The optimiser minimises
 //! `objective / objective(start)` over feasible candidates and `PENALTY·(1 + violation)`
 //! over infeasible ones, where the violation is the mean over the plants of `ln(1 + s)` of
 //! each constraint's relative shortfall `s`, summed over the constraints: every feasible
@@ -146,7 +147,7 @@ pub struct Evaluation {
     /// The aggregated metric over the plants that completed.
     pub objective: f64,
     /// The fraction of plants on which each constraint of [`NAMES`] holds (Theorem 1 and the
-    /// margins: 1 or 0, from the nominal plant; `NaN` where not applicable).
+    /// margins: 1 or 0, from the spread's nominal plant; `NaN` where not applicable).
     pub pass_fraction: [f64; 8],
     /// Each constraint's worst relative margin over the plants.
     pub worst_margin: [f64; 8],
@@ -154,7 +155,7 @@ pub struct Evaluation {
     pub feasible: bool,
     /// The violation (0 when feasible).
     pub violation: f64,
-    /// The nominal plant's linearised margins.
+    /// The linearised margins of the spread's nominal plant.
     pub linear: Option<LinearMargins>,
     /// The mean roughness over the plants (m/s of spool command).
     pub mean_roughness_m_per_s: f64,
@@ -219,16 +220,18 @@ pub struct TuneResult {
 
 struct Evaluator<'a> {
     keys: &'a TunedKeys,
-    base: &'a Scenario,
+    /// The spread's nominal plant (the identified estimates, or the base).
+    center: &'a Scenario,
     plants: &'a [Scenario],
     options: &'a TuneOptions,
     theorem1: Option<&'a Theorem1Fn<'a>>,
     vs_law: bool,
 }
 
-/// The delay (whole samples) between a sample and the application of its output.
-pub fn delay_samples(_s: &Scenario) -> u32 {
-    0
+/// The delay (whole samples) between a sample and the application of its output:
+/// `[sensing] delay_samples`.
+pub fn delay_samples(s: &Scenario) -> u32 {
+    s.sensing.delay_samples()
 }
 
 impl Evaluator<'_> {
@@ -236,7 +239,6 @@ impl Evaluator<'_> {
         let o = self.options;
         let l = &o.limits;
         let idx = self.keys.controller;
-        let nominal = self.keys.apply(self.base, values)?;
         let runs: Vec<(RunConstraints, f64, PlantLimits)> = plants
             .par_iter()
             .map(|p| -> Result<_, TuneError> {
@@ -271,7 +273,7 @@ impl Evaluator<'_> {
         // Theorem 1 (VSCPID), on the nominal plant.
         if self.vs_law {
             if let Some(th) = self.theorem1 {
-                let m = th(&nominal, idx)
+                let m = th(&self.keys.apply(self.center, values)?, idx)
                     .map(|m| m.iter().fold(f64::INFINITY, |a, b| a.min(*b)))
                     .unwrap_or(f64::NEG_INFINITY);
                 let m = if m.is_nan() {
@@ -288,7 +290,9 @@ impl Evaluator<'_> {
             pass[5] = f64::NAN;
             worst[5] = f64::NAN;
         }
-        let linear = margins(&nominal, idx, delay_samples(&nominal));
+        // The linearised margins of the spread's nominal plant.
+        let center = self.keys.apply(self.center, values)?;
+        let linear = margins(&center, idx, delay_samples(&center));
         match linear {
             Some(lm) => {
                 let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
@@ -444,6 +448,13 @@ pub fn tune(
             return Err(TuneError::option(name, v, "a finite value >= 0"));
         }
     }
+    if !(l.theorem1_margin.is_finite() && (0.0..1.0).contains(&l.theorem1_margin)) {
+        return Err(TuneError::option(
+            "--min-margin",
+            l.theorem1_margin,
+            "in [0, 1)",
+        ));
+    }
     base.validate()?;
     let keys = TunedKeys::new(base, o.controller.as_deref(), &o.keys, &o.bounds)?;
     if let Some(why) = o.metric.undefined_for(base) {
@@ -452,9 +463,10 @@ pub fn tune(
     // Theorem 1 is the VSCPID law's theorem.
     let vs_law = matches!(base.controllers[keys.controller], ControllerSpec::Vscpid(_));
     let in_sample = plants(base, spread, o.plants, o.seed)?;
+    let center = crate::plants::center(base, spread)?;
     let ev = Evaluator {
         keys: &keys,
-        base,
+        center: &center,
         plants: &in_sample,
         options: o,
         theorem1,

@@ -81,8 +81,8 @@ pub struct Args {
     /// Largest chamber pressure, as a fraction of the supply pressure.
     #[arg(long, default_value_t = 1.0)]
     pub max_pressure: f64,
-    /// Smallest relative margin of each Theorem 1 condition (VSCPID).
-    #[arg(long, default_value_t = 0.0)]
+    /// Smallest relative margin of each Theorem 1 condition (VSCPID), in [0, 1).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub min_margin: f64,
     /// Smallest gain margin (dB) of the linearised loop.
     #[arg(long, default_value_t = 6.0)]
@@ -219,6 +219,10 @@ fn enforce(args: &Args) -> Result<Enforce> {
 pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     let (scenario, spread) = load(&args.scenario, args.fit_csv.as_deref())?;
     let options = options(args)?;
+    // An --out that cannot become a folder fails now, not after the search.
+    if args.out.exists() && !args.out.is_dir() {
+        bail!("--out {}: exists and is not a folder", args.out.display());
+    }
     let threads = super::identify::thread_count(args.threads)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -8,7 +8,9 @@ use vscpid_sim::scenario::Scenario;
 
 /// A shipped example scenario.
 pub fn example(name: &str) -> Scenario {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples").join(name);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name);
     Scenario::from_toml_file(&p).expect("example scenario")
 }
 
