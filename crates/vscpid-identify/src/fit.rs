@@ -163,7 +163,7 @@ pub const SCREENED_PER_START: usize = 16;
 /// The half-width of the spread of starts around the user's start, in the bounded
 /// coordinate: a factor of 4 either way for a log-scaled parameter, a quarter of the bounds
 /// for a linear one.
-fn spread_half_width(p: &crate::params::FitParameter) -> f64 {
+pub fn spread_half_width(p: &crate::params::FitParameter) -> f64 {
     if p.log_scale {
         4f64.ln()
     } else {

@@ -8,7 +8,7 @@ use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
 use crate::model::FitModel;
 
 /// The relative step of the central differences of the final Jacobian.
-const JACOBIAN_STEP: f64 = 1e-5;
+pub const JACOBIAN_STEP: f64 = 1e-5;
 
 /// The linearised statistics of an estimate.
 #[derive(Clone, Debug)]

@@ -62,7 +62,7 @@ pub struct Args {
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Column map: CANONICAL=SOURCE[*FACTOR] (repeatable), e.g. position_m=x_mm*0.001.
+    /// Column map: CANONICAL=SOURCE or CANONICAL=SOURCE*FACTOR (repeatable), e.g. position_m=x_mm*0.001.
     #[arg(long = "column")]
     pub column: Vec<String>,
     /// The model's input: auto, spool (the measured spool position) or command.

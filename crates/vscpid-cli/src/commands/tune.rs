@@ -36,7 +36,7 @@ summary.json, report.md, report.html.";
 /// Arguments of `vscpid tune`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Scenario TOML file, a study file with [montecarlo] tables (its plant spread), or a
+    /// Scenario TOML file, a study file with `[montecarlo]` tables (its plant spread), or a
     /// built-in name.
     pub scenario: PathBuf,
     /// The controller keys to tune, comma separated (kp,kd).
