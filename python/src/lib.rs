@@ -11,6 +11,7 @@ mod plant;
 mod run;
 mod scenario;
 mod study;
+mod tune;
 
 use pyo3::prelude::*;
 
@@ -35,6 +36,7 @@ fn _vscpid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper::claim_map_table, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify_records, m)?)?;
     m.add_function(wrap_pyfunction!(identify::excite_record, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_controller, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -22,6 +22,9 @@ function calls one library function; results come back as numpy arrays.
   (CSV files, dicts of arrays, DataFrames), with standard errors, 95 % intervals, correlation,
   fit percentages and an identifiability report; `excite(scenario)`: a simulated excitation
   record to try it on.
+* `tune(scenario, tune=["kp", "kd"], ...)`: a controller's gains under the spool, roughness,
+  pressure, stroke, Theorem 1 and margin constraints, over a study's plant spread or an
+  identification's intervals, with an out-of-sample check.
 * `claims(...)`: the claim map (``vscpid claims``): the six verdicts over many readings of what
   the paper leaves open (rate, units, switching, load, reference, plant, PID integral).
 
@@ -39,6 +42,7 @@ from . import _vscpid
 from ._results import RunResult, RunResults
 from ._identify import Excitation, Identification, excite, identify
 from ._study import merge, montecarlo, read_runs_csv
+from ._tune import TuneResult, tune
 from ._vscpid import Scenario, __version__
 from . import control, plant
 
@@ -57,6 +61,8 @@ __all__ = [
     "excite",
     "Identification",
     "Excitation",
+    "tune",
+    "TuneResult",
     "control",
     "plant",
     "__version__",

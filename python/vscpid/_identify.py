@@ -175,7 +175,7 @@ def identify(
     validate: Any = None,
     bounds: Optional[Mapping[str, Tuple[float, float]]] = None,
     start: Optional[Mapping[str, float]] = None,
-    starts: int = 1,
+    starts: int = 4,
     seed: int = 1,
     input: str = "auto",
     noise: Optional[Mapping[str, float]] = None,

@@ -25,7 +25,8 @@ class Scenario:
     @staticmethod
     def from_dict(d: Dict[str, Any]) -> Scenario: ...
     def to_toml(self) -> str: ...
-    def to_dict(self) -> Dict[str, Any]: ...
+    def to_dict(self) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
     @property
     def name(self) -> str: ...
     @property
@@ -76,7 +77,8 @@ class _Law:
     @property
     def name(self) -> str: ...
     @property
-    def config(self) -> Dict[str, Any]: ...
+    def config(self) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
 
 class Pid(_Law): ...
 class Vspid(_Law): ...
@@ -90,7 +92,8 @@ class _Model:
     @property
     def state_names(self) -> List[str]: ...
     @property
-    def spec(self) -> Dict[str, Any]: ...
+    def spec(self) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
     def derivatives(
         self,
         t: float,
@@ -133,8 +136,10 @@ def montecarlo_into(
     shard: Optional[str] = None,
 ) -> Tuple[int, int]: ...
 def merge(dirs: List[_Path], out_dir: _Path) -> None: ...
-def stability(scenario: Scenario) -> Dict[str, Any]: ...
-def reproduce_paper(out_dir: Optional[str] = None, duration_s: Optional[float] = None) -> Dict[str, Any]: ...
+def stability(scenario: Scenario) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
+def reproduce_paper(out_dir: Optional[str] = None, duration_s: Optional[float] = None) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
 def claim_map_table(
     runs: int = 160,
     seed: int = 1,
@@ -171,3 +176,24 @@ def excite_record(
     reference_file: str,
 ) -> Dict[str, Any]:
     """See `vscpid.excite`."""
+
+def tune_controller(
+    scenario: Scenario,
+    keys: List[str],
+    controller: Optional[str],
+    bounds: Dict[str, Tuple[float, float]],
+    metric: str,
+    aggregate: str,
+    plants: int,
+    out_of_sample: int,
+    seed: int,
+    evaluations: int,
+    study: Optional[str],
+    identified: List[Tuple[str, float, float]],
+    fit_csv: Optional[str],
+    limits: Dict[str, float],
+    ignore: List[str],
+    required_fraction: float,
+    threads: Optional[int],
+) -> Dict[str, Any]:
+    """See `vscpid.tune`."""
