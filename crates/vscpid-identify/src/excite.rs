@@ -27,6 +27,7 @@ use vscpid_sim::{run, Disturbance, Sensing};
 
 use crate::error::IdentifyError;
 use crate::record::{ColumnMap, Record};
+use crate::scales::PlantScales;
 
 /// The rest at the start of every record (s).
 pub const LEAD_IN_S: f64 = 0.1;
@@ -139,52 +140,6 @@ pub struct Excitation {
     pub hold_gain: f64,
     /// The largest excursion of the piston from its start (m).
     pub max_excursion_m: f64,
-}
-
-fn plant_numbers(s: &Scenario) -> (f64, f64, f64, f64, f64, f64, f64, f64, f64, f64, f64) {
-    // beta, a1, a2, v1, v2, m, cd, w, ps, rho, spool stroke
-    match s.plant.model {
-        PlantModelKind::Twochamber => {
-            let p = &s.plant.twochamber;
-            (
-                p.bulk_modulus_pa,
-                p.cap_area_m2,
-                p.rod_side_area_m2,
-                p.cap_volume_m3,
-                p.rod_side_volume_m3,
-                p.mass_kg,
-                p.discharge_coefficient,
-                p.area_gradient_m,
-                p.supply_pressure_pa,
-                p.oil_density_kg_per_m3,
-                p.spool_stroke_m,
-            )
-        }
-        PlantModelKind::Paper => {
-            let p = &s.plant.paper;
-            (
-                p.bulk_modulus_pa,
-                p.cap_area_m2,
-                p.rod_side_area_m2,
-                p.cap_volume_m3,
-                p.rod_side_volume_m3,
-                p.mass_kg,
-                p.discharge_coefficient,
-                p.area_gradient_m,
-                p.supply_pressure_pa,
-                p.oil_density_kg_per_m3,
-                // The paper model has no spool stroke: the two-chamber default.
-                2e-3,
-            )
-        }
-    }
-}
-
-fn half_stroke_m(s: &Scenario) -> f64 {
-    match s.plant.model {
-        PlantModelKind::Twochamber => s.plant.twochamber.stroke_m / 2.0,
-        PlantModelKind::Paper => 0.09,
-    }
 }
 
 /// The normalised signal (peak 1) at the sample instants.
@@ -362,9 +317,9 @@ pub fn excite(
         ));
     }
     scenario.validate()?;
-    let (beta, a1, a2, v1, v2, m, cd, w, ps, rho, spool_stroke) = plant_numbers(scenario);
-    let wh = (beta * (a1 * a1 / v1 + a2 * a2 / v2) / m).sqrt();
-    let fh = wh / (2.0 * PI);
+    let scales = PlantScales::of(scenario);
+    let fh = scales.hydraulic_hz();
+    let spool_stroke = scales.spool_stroke_m;
     let f_max = (o.band_factor * fh).min(0.4 * o.rate_hz);
     let f_min = o.min_frequency_hz.max(2.0 / o.duration_s);
     if !(o.min_frequency_hz.is_finite() && o.min_frequency_hz > 0.0) || f_min >= f_max {
@@ -374,8 +329,7 @@ pub fn excite(
             format!("> 0 and below the upper band edge {f_max:.1} Hz (the record must span at least two periods of it)"),
         ));
     }
-    let kv = cd * w * (ps / rho).sqrt() / a1;
-    let hold_gain = 2.0 * PI * o.hold_bandwidth_hz / kv;
+    let hold_gain = 2.0 * PI * o.hold_bandwidth_hz / scales.velocity_gain_per_s;
 
     let mut s = scenario.clone();
     s.uncertainty = vscpid_plant::ParameterScaling::default();
@@ -404,7 +358,7 @@ pub fn excite(
     );
     let n = (o.duration_s * o.rate_hz - 1e-9).ceil() as usize + 1;
     let y0 = s.initial_position_m;
-    let limit = 0.8 * half_stroke_m(&s);
+    let limit = 0.8 * scales.half_stroke_m;
     let mut unit_shape = shape(o.kind, n, o.rate_hz, (f_min, f_max), o.seed);
     // A rest of LEAD_IN_S first: identification averages the initial position over it.
     let lead_in = ((LEAD_IN_S * o.rate_hz).round() as usize).min(n / 10);

@@ -308,35 +308,6 @@ fn choose_input(
     Ok(kind)
 }
 
-/// The hydraulic natural frequency at mid-stroke (rad/s), `√(β(A1²/V1 + A2²/V2)/M)`.
-fn natural_frequency_rad_s(s: &Scenario) -> f64 {
-    let (beta, a1, a2, v1, v2, m) = match s.plant.model {
-        PlantModelKind::Twochamber => {
-            let p = &s.plant.twochamber;
-            (
-                p.bulk_modulus_pa,
-                p.cap_area_m2,
-                p.rod_side_area_m2,
-                p.cap_volume_m3,
-                p.rod_side_volume_m3,
-                p.mass_kg,
-            )
-        }
-        PlantModelKind::Paper => {
-            let p = &s.plant.paper;
-            (
-                p.bulk_modulus_pa,
-                p.cap_area_m2,
-                p.rod_side_area_m2,
-                p.cap_volume_m3,
-                p.rod_side_volume_m3,
-                p.mass_kg,
-            )
-        }
-    };
-    (beta * (a1 * a1 / v1 + a2 * a2 / v2) / m).sqrt()
-}
-
 /// The slowest time constant (s) of the plant's valve dynamics, 0 without.
 fn valve_time_constant_s(s: &Scenario) -> f64 {
     if s.plant.model != PlantModelKind::Twochamber {
@@ -353,7 +324,7 @@ fn valve_time_constant_s(s: &Scenario) -> f64 {
 }
 
 fn check_record_length(s: &Scenario, r: &Record) -> Result<(), IdentifyError> {
-    let period = 2.0 * std::f64::consts::PI / natural_frequency_rad_s(s);
+    let period = 2.0 * std::f64::consts::PI / crate::scales::PlantScales::of(s).hydraulic_rad_s;
     let slowest = period.max(valve_time_constant_s(s));
     if r.duration_s() < 20.0 * slowest {
         return Err(IdentifyError::data(

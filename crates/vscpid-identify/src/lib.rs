@@ -22,6 +22,7 @@ pub mod model;
 pub mod params;
 pub mod record;
 pub mod replay;
+pub mod scales;
 pub mod stats;
 
 pub use error::IdentifyError;
