@@ -1,4 +1,4 @@
-//! Generated hostile scenarios (issue 9, "must show"): a proptest corpus of mutations of the
+//! Generated hostile scenarios: a proptest corpus of mutations of the
 //! paper's dynamic scenario — random key deletions, type swaps, extreme and non-finite numbers,
 //! one to four at a time — driven through
 //!

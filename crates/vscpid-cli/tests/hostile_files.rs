@@ -1,4 +1,4 @@
-//! Hostile files and processes against the built binary (issue 9): special files and links
+//! Hostile files and processes against the built binary: special files and links
 //! under output names, a full or closed stdout, a damaged shard in `merge`, killed runs and their
 //! temporaries, output folders that hold one run's results. Every case runs with a time bound
 //! and asserts the exit code, the stderr text, no panic, and that nothing but complete results
@@ -213,7 +213,7 @@ fn a_rerun_removes_the_temporaries_of_a_killed_run() {
     assert!(out_dir.join("metrics.csv").is_file());
 }
 
-/// Item 8: a non-empty folder vscpid did not write is refused; a rerun with fewer
+/// A non-empty folder vscpid did not write is refused; a rerun with fewer
 /// controllers removes the CSV of the one gone; the manifest lists exactly the files.
 #[test]
 fn output_folders_hold_one_runs_results() {
@@ -295,7 +295,7 @@ fn output_folders_hold_one_runs_results() {
     assert_eq!(listed, present);
 }
 
-/// Item 11: the study hash covers a CSV reference's contents: shards run against different
+/// The study hash covers a CSV reference's contents: shards run against different
 /// contents of the same file are refused by `merge`.
 #[test]
 fn merge_refuses_shards_of_different_csv_reference_contents() {

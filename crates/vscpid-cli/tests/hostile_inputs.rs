@@ -1,4 +1,4 @@
-//! Hostile values against the built binary (issue 9): seeds and counts beyond `i64`,
+//! Hostile values against the built binary: seeds and counts beyond `i64`,
 //! astronomically large values in plots, studies whose runs fail, unknown keys, validation gaps,
 //! duplicate names, devices and empty files as scenarios. Every case runs with a time bound and
 //! asserts the exit code, the stderr text, no panic, and that nothing but complete results is
@@ -84,7 +84,7 @@ fn seeds_and_counts_beyond_i64_complete() {
         m.contains("command = \"reproduce --robustness\"") && m.contains("\"robustness/runs.csv\""),
         "{m}"
     );
-    // Item 8: a rerun without --robustness replaces the results as a whole: no robustness/
+    // A rerun without --robustness replaces the results as a whole: no robustness/
     // folder of the earlier run is left to be taken for this run's.
     let out = vscpid(&["reproduce", "-q", "--out", d.to_str().unwrap()], 900);
     assert_eq!(out.code, Some(0), "{out:?}");
@@ -133,7 +133,7 @@ fn astronomical_values_do_not_hang_the_plots() {
     }
 }
 
-/// Item 9: a study whose every run failed exits 1 saying why, with the reasons counted per
+/// A study whose every run failed exits 1 saying why, with the reasons counted per
 /// controller; its folder is not marked complete. A study whose runs all succeed is unaffected.
 #[test]
 fn a_study_without_a_valid_run_exits_1_with_the_reasons_counted() {
@@ -191,7 +191,7 @@ fn a_study_without_a_valid_run_exits_1_with_the_reasons_counted() {
     assert!(d.join("ecdf-rmse.svg").is_file());
 }
 
-/// Item 9: some failed runs are counted on stderr (one `warning:` line per controller) and in
+/// Some failed runs are counted on stderr (one `warning:` line per controller) and in
 /// summary.md, and the study exits 0.
 #[test]
 fn a_study_with_some_failed_runs_says_how_many_and_why() {
@@ -278,7 +278,7 @@ fn unknown_keys_in_every_variant_are_errors() {
     }
 }
 
-/// Item 10: errors that point the right way.
+/// Errors that point the right way.
 #[test]
 fn errors_point_the_right_way() {
     let t = tempfile::tempdir().unwrap();
@@ -355,7 +355,7 @@ fn errors_point_the_right_way() {
     assert!(start.elapsed() < Duration::from_secs(20));
 }
 
-/// Item 11: validation gaps, decimation and the CSV limit.
+/// Validation gaps, decimation and the CSV limit.
 #[test]
 fn validation_gaps_are_closed() {
     let t = tempfile::tempdir().unwrap();
