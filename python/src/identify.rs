@@ -44,7 +44,7 @@ fn record(item: &Bound<'_, PyAny>, map: &ColumnMap) -> PyResult<Record> {
 }
 
 /// `Some(n)` worker threads: at most four per core; `None` or 0: every core.
-fn thread_count(threads: Option<usize>) -> PyResult<usize> {
+pub(crate) fn thread_count(threads: Option<usize>) -> PyResult<usize> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     match threads {
         None | Some(0) => Ok(cores),

@@ -176,17 +176,7 @@ pub fn tune_controller<'py>(
         limits: l,
         required_fraction,
     };
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = match threads {
-        None | Some(0) => cores,
-        Some(n) if n <= 4 * cores => n,
-        Some(n) => {
-            return Err(value_error(format!(
-                "threads = {n}: at most {} (four per core on this machine)",
-                4 * cores
-            )))
-        }
-    };
+    let threads = crate::identify::thread_count(threads)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
