@@ -13,7 +13,7 @@
 //!
 //! The helpers here are `#[inline(always)]`: as plain `#[inline]` the compiler kept several of
 //! them (`map2`, `faults`, the switching) as calls in a batch's law update, each a pass over the
-//! lanes through memory (stop 21, `bench/callgrind.py`).
+//! lanes through memory (`bench/callgrind.py`).
 //!
 //! On a microcontroller there is one loop: use the scalar laws. Their branches are cheaper there
 //! than selects: the same selects in the scalar laws cost the Cortex-M4 1.5–5 % more
@@ -175,7 +175,7 @@ pub(crate) fn faults<T: Real, const L: usize>(s: &SignalLanes<T, L>, dt: T) -> [
 
 /// `[f(0), …, f(L − 1)]` (`core::array::from_fn`) as a loop over an array filled with `init`:
 /// the compiler inlines and vectorises it, where it kept `from_fn`'s inner closure a call in a
-/// batch's law update (stop 21, `bench/callgrind.py`).
+/// batch's law update (`bench/callgrind.py`).
 #[inline(always)]
 pub(crate) fn each_with<T: Copy, const L: usize>(init: T, mut f: impl FnMut(usize) -> T) -> [T; L] {
     let mut out = [init; L];
@@ -203,7 +203,7 @@ pub(crate) fn map2<T: Real, const L: usize>(
 
 /// `crate::num::sat` as selects: NaN → 0, then `[-BIG, BIG]` (the same value for every `x`).
 /// Calling `num::sat` here instead keeps its branches: a paper study's batches then took 6.7 %
-/// more instructions and 53 % more mispredicted branches (stop 20, `bench/callgrind.py`).
+/// more instructions and 53 % more mispredicted branches (`bench/callgrind.py`).
 #[inline(always)]
 pub(crate) fn sat<T: Real>(x: T) -> T {
     let b = big::<T>();

@@ -31,7 +31,7 @@ pub fn rk4_step_lanes<S, const N: usize, const L: usize>(
 }
 
 /// The stage state `x + c k` of every lane (inlined always: as a closure the compiler kept it a
-/// call, 4 % of a paper study's time, stop 21).
+/// call, 4 % of a paper study's time).
 #[inline(always)]
 fn stage<const N: usize, const L: usize>(
     tmp: &mut [[f64; L]; N],

@@ -26,7 +26,7 @@ use vscpid_control::Direction;
 /// `r[i]` where `mask[i]` is all ones, `e[i]` where it is zero: a select as a bitwise blend, which
 /// the compiler vectorises (`if c { r[i] } else { e[i] }` it compiled to address selects or
 /// element inserts one lane at a time, ~60 instructions per lane in `hold_spool`: 7-11 % of a
-/// paper study's time, stop 21).
+/// paper study's time).
 #[inline(always)]
 fn blend<const L: usize>(mask: &[u64; L], e: &[f64; L], r: &[f64; L]) -> [f64; L] {
     let mut out = [0.0; L];

@@ -84,7 +84,7 @@ def test_fmpy_validate_finds_no_problem(ws, part, model, controller):
 
 @pytest.mark.parametrize("model", ["paper", "twochamber"])
 def test_loop_in_fmpy_equals_vscpid_run(ws, model):
-    """`fmpy simulate` (stop 2 s, output interval 1e-4 s) gives `vscpid run`'s trajectory."""
+    """`fmpy simulate` (stop time 2 s, output interval 1e-4 s) gives `vscpid run`'s trajectory."""
     result = simulate_fmu(str(ws.fmu("loop", model, "VSCPID")), stop_time=2.0, output_interval=1e-4)
     run = ws.run_csv(model, "VSCPID")
     assert len(result) == len(run["time_s"]) == 20001

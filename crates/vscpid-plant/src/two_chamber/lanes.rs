@@ -420,7 +420,7 @@ impl<const L: usize> TwoChamberLanes<L> {
             z[i] = v[i] / self.eps[i];
         }
         // A plain loop: as `core::array::from_fn` the compiler kept its closure a call per lane
-        // (the robustness study 2-3 % faster without, stop 21).
+        // (the robustness study 2-3 % faster without).
         let mut f = [0.0; L];
         for (i, f) in f.iter_mut().enumerate() {
             *f = self.friction(i, v[i], st[i], z[i]);
