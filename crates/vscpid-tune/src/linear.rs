@@ -1,18 +1,30 @@
-//! Gain and phase margins of the loop linearised about mid-stroke.
+//! Gain and phase margins of the loop linearised about mid-stroke, for each direction of motion.
 //!
 //! **Plant.** The scenario's own plant model, linearised numerically at rest at mid-stroke
-//! (`x' = A x + B xv`, central differences of [`vscpid_plant::Plant::derivatives`] in the
-//! state), with Coulomb and static friction left out (a describing-function effect, not a
-//! linear one) and the valve dynamics in. The rest state's chamber pressures are those of slow
-//! extension, so `B` is the one-sided difference towards extension: the margins are those of
-//! extending motion. (An asymmetric cylinder's retracting flow gain differs: on the paper's
-//! plant the simulated slow retraction is 13 % slower; its margins are not computed.) The frequency response from the spool command to the position is
-//! `P(jω) = e₁ᵀ (jωI − A)⁻¹ B`.
+//! (`x' = A x + B xv`), with Coulomb and static friction left out (a describing-function
+//! effect, not a linear one) and the valve dynamics in. The orifice flows are not
+//! differentiable at a closed spool (`Q ∝ xv·√Δp` takes the supply-to-cap branch for `xv > 0`
+//! and the supply-to-rod branch for `xv < 0`), so the plant has one linearisation per
+//! direction: every difference quotient is one-sided towards that direction (forward for
+//! extension, backward for retraction, in every state coordinate and in the spool command,
+//! about a command a hair's breadth towards that direction),
+//! which picks that direction's flow gain and is exact to first order in the step for the
+//! smooth coordinates. The frequency response from the spool command to the position is
+//! `P(jω) = e₁ᵀ (jωI − A)⁻¹ B`. The margins reported are the worse of the two directions (an
+//! asymmetric cylinder's retracting flow gain is larger by about `A1/A2` at equal pressure
+//! drops).
 //!
-//! **Controller.** The law's linear part in metres of spool per metre of error: PID
-//! `kp + ki/s + kd·s` (`kd·s/(τs + 1)` for a filtered derivative), VSPID and VSCPID their PD
-//! part `Kp + Kd·s` (the switching term `h·sign(s)` is left out), times the output unit. SMC
-//! has no linear part to speak of: no margins.
+//! **Controller.** The law's linear part in metres of spool per metre of error, times the
+//! output unit: PID `kp + ki/s + kd·s` (`kd·s/(τs + 1)` for a filtered derivative). VSCPID
+//! `Kp + Kd·s + h·σ'(0)·(λ1 + λ2·s + s²)` and VSPID `h·σ'(0)·(λ1 + λ2·s + s²)`: the
+//! switching term `h·σ(s)` of a continuous switching function (`saturation`, `tanh`,
+//! `smooth` with width `w`: `σ'(0) = 1/w`) is linear inside its boundary layer, a gain `h/w`
+//! on the sliding variable `s = λ1·e1 + λ2·e2 + e3`, i.e. position, velocity and acceleration
+//! feedback (the acceleration part damps the hydraulic resonance, as pressure feedback does).
+//! With `switching = "sign"` the switching term is a relay with no small-signal gain: VSCPID
+//! keeps its PD part, VSPID (all switching) and SMC have no margins. The acceleration the VS
+//! laws use (`[sensing] acceleration`, exact or from the chamber pressures) enters as `s²·P`;
+//! the sensing filter's own dynamics are not in the model.
 //!
 //! **Sampling.** A sampled controller with zero-order hold and `d` samples of computation
 //! and transport delay adds the delay `e^{−jωT(d + ½)}` (`T` the sample period; the hold's
@@ -25,8 +37,12 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix, DVector};
+use rayon::prelude::*;
+use vscpid_control::Direction;
 use vscpid_plant::{Plant, PlantInput};
-use vscpid_sim::scenario::{ControllerSpec, DerivativeKind, Scenario, ScenarioPlants};
+use vscpid_sim::scenario::{
+    ControllerSpec, DerivativeKind, Scenario, ScenarioPlants, SwitchingKind,
+};
 
 /// The margins of a linearised loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +57,37 @@ pub struct LinearMargins {
     pub gain_margin_db: f64,
 }
 
-fn linearise<P: Plant<N>, const N: usize>(plant: &P) -> (DMatrix<f64>, DVector<f64>) {
+impl LinearMargins {
+    /// The worse of two loops' margins: the smaller phase margin with its crossover, the
+    /// smaller gain margin with its phase crossover (a `NaN` margin counts as the worse).
+    pub fn worse(a: Self, b: Self) -> Self {
+        let lower = |x: f64, y: f64| x.is_nan() || (!y.is_nan() && x <= y);
+        let (pm, wc) = if lower(a.phase_margin_deg, b.phase_margin_deg) {
+            (a.phase_margin_deg, a.crossover_rad_s)
+        } else {
+            (b.phase_margin_deg, b.crossover_rad_s)
+        };
+        let (gm, wp) = if lower(a.gain_margin_db, b.gain_margin_db) {
+            (a.gain_margin_db, a.phase_crossover_rad_s)
+        } else {
+            (b.gain_margin_db, b.phase_crossover_rad_s)
+        };
+        Self {
+            crossover_rad_s: wc,
+            phase_margin_deg: pm,
+            phase_crossover_rad_s: wp,
+            gain_margin_db: gm,
+        }
+    }
+}
+
+/// Frequency points of the response, log-spaced from 0.01 rad/s to Nyquist.
+const POINTS: usize = 2000;
+
+fn linearise<P: Plant<N>, const N: usize>(
+    plant: &P,
+    direction: Direction,
+) -> (DMatrix<f64>, DVector<f64>) {
     let x0 = plant.rest_state(0.0, 0.0);
     let f = |x: &[f64; N], u: f64| {
         let mut dx = [0.0; N];
@@ -52,20 +98,24 @@ fn linearise<P: Plant<N>, const N: usize>(plant: &P) -> (DMatrix<f64>, DVector<f
         plant.derivatives(0.0, x, &input, &mut dx);
         dx
     };
+    let sign: f64 = direction.sign();
+    // A command a hair's breadth towards the direction selects its branch where the model
+    // picks it from the command (the paper's model) rather than from a spool state.
+    let u0 = sign * 1e-15;
+    let f0 = f(&x0, u0);
     let mut a = DMatrix::zeros(N, N);
     for j in 0..N {
-        let h = 1e-6 * x0[j].abs().max(1e-6);
-        let (mut up, mut dn) = (x0, x0);
+        // A relative step, at least 1e-9 of the coordinate's unit (1 nm of spool).
+        let h = sign * 1e-6 * x0[j].abs().max(1e-3);
+        let mut up = x0;
         up[j] += h;
-        dn[j] -= h;
-        let (fu, fd) = (f(&up, 0.0), f(&dn, 0.0));
+        let fu = f(&up, u0);
         for i in 0..N {
-            a[(i, j)] = (fu[i] - fd[i]) / (2.0 * h);
+            a[(i, j)] = (fu[i] - f0[i]) / h;
         }
     }
-    // One-sided towards extension: the rest state's pressures are those of slow extension.
-    let hu = 1e-7;
-    let (fu, f0) = (f(&x0, hu), f(&x0, 0.0));
+    let hu = sign * 1e-9;
+    let fu = f(&x0, u0 + hu);
     let b = DVector::from_iterator(N, (0..N).map(|i| (fu[i] - f0[i]) / hu));
     (a, b)
 }
@@ -87,10 +137,21 @@ fn response(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> Complex<f64> {
         .map_or(Complex::new(f64::NAN, f64::NAN), |x| x[0])
 }
 
+/// The slope `σ'(0)` of a continuous switching function (`None` for `sign`).
+fn switching_slope(kind: SwitchingKind, width: f64) -> Option<f64> {
+    match kind {
+        SwitchingKind::Sign => None,
+        SwitchingKind::Saturation | SwitchingKind::Tanh | SwitchingKind::Smooth => {
+            Some(1.0 / width)
+        }
+    }
+}
+
 /// The controller's linear part `C(jω)` in metres of spool per metre of error, `None` for a
-/// law without one (SMC).
+/// law without one (SMC, VSPID with `sign`).
 fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> {
     let s = Complex::new(0.0, w);
+    let zero = Complex::new(0.0, 0.0);
     let c = match spec {
         ControllerSpec::Pid(p) => {
             let d = match p.derivative {
@@ -102,75 +163,181 @@ fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> 
                 + if p.ki > 0.0 {
                     Complex::new(p.ki, 0.0) / s
                 } else {
-                    Complex::new(0.0, 0.0)
+                    zero
                 }
         }
-        ControllerSpec::Vspid(v) | ControllerSpec::Vscpid(v) => Complex::new(v.kp, 0.0) + s * v.kd,
+        ControllerSpec::Vscpid(v) => {
+            let pd = Complex::new(v.kp, 0.0) + s * v.kd;
+            let sw = switching_slope(v.switching, v.switching_width).map_or(zero, |k| {
+                (s * s + s * v.lambda2 + Complex::new(v.lambda1, 0.0)) * (v.h * k)
+            });
+            pd + sw
+        }
+        ControllerSpec::Vspid(v) => {
+            let k = switching_slope(v.switching, v.switching_width)?;
+            (s * s + s * v.lambda2 + Complex::new(v.lambda1, 0.0)) * (v.h * k)
+        }
         _ => return None,
     };
     Some(c * unit)
 }
 
-/// The margins of controller `index` of `scenario` with `delay_samples` samples of delay,
-/// `None` for a law without a linear part or a plant model this module does not know.
-pub fn margins(scenario: &Scenario, index: usize, delay_samples: u32) -> Option<LinearMargins> {
-    let mut s = scenario.clone();
-    s.plant.twochamber.coulomb_friction_n = 0.0;
-    s.plant.twochamber.static_friction_n = 0.0;
-    s.disturbance.clear();
-    let plants = s.build_plants().ok()?;
-    let (a, b) = match &plants {
-        ScenarioPlants::TwoChamber(p) => linearise(&p[0].plant),
-        ScenarioPlants::Paper(p) => linearise(&p[0].plant),
-        _ => return None,
-    };
-    let spec = s.controllers.get(index)?;
-    let unit = s.controller.output_unit.spool_m_per_unit();
-    let ts = 1.0 / s.sample.rate_hz;
-    let delay = ts * (delay_samples as f64 + 0.5);
-    let nyquist = PI / ts;
-    let n = 2000;
-    let (w0, w1) = (1e-2f64, nyquist);
-    let mut prev: Option<(f64, f64, f64)> = None; // (w, |L|, unwrapped phase)
-    let mut out = LinearMargins {
-        crossover_rad_s: f64::NAN,
-        phase_margin_deg: f64::INFINITY,
-        phase_crossover_rad_s: f64::NAN,
-        gain_margin_db: f64::INFINITY,
-    };
-    let mut offset = 0.0;
-    let mut last_raw = f64::NAN;
-    for k in 0..=n {
-        let w = w0 * (w1 / w0).powf(k as f64 / n as f64);
-        let l =
-            controller(spec, unit, w)? * response(&a, &b, w) * Complex::from_polar(1.0, -w * delay);
-        let raw = l.arg();
-        if last_raw.is_finite() {
-            let d = raw - last_raw;
-            if d > PI {
-                offset -= 2.0 * PI;
-            } else if d < -PI {
-                offset += 2.0 * PI;
-            }
-        }
-        last_raw = raw;
-        let phase = raw + offset;
-        let mag = l.norm();
-        if let Some((pw, pm, pp)) = prev {
-            let t = |a: f64, b: f64, target: f64| ((target - a) / (b - a)).clamp(0.0, 1.0);
-            if out.crossover_rad_s.is_nan() && pm >= 1.0 && mag < 1.0 {
-                let f = t(pm.ln(), mag.ln(), 0.0);
-                out.crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                out.phase_margin_deg = 180.0 + (pp + f * (phase - pp)).to_degrees();
-            }
-            if out.phase_crossover_rad_s.is_nan() && pp > -PI && phase <= -PI {
-                let f = t(pp, phase, -PI);
-                out.phase_crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                let m = (pm.ln() + f * (mag.ln() - pm.ln())).exp();
-                out.gain_margin_db = -20.0 * m.log10();
-            }
-        }
-        prev = Some((w, mag, phase));
+/// A scenario's plant linearised for both directions, with the loop's unit and delay.
+struct Linearised {
+    /// `(A, B)` for extension, retraction.
+    ab: [(DMatrix<f64>, DVector<f64>); 2],
+    unit: f64,
+    delay_s: f64,
+    sample_period_s: f64,
+}
+
+impl Linearised {
+    fn of(scenario: &Scenario) -> Option<Self> {
+        let mut s = scenario.clone();
+        s.plant.twochamber.coulomb_friction_n = 0.0;
+        s.plant.twochamber.static_friction_n = 0.0;
+        s.disturbance.clear();
+        let plants = s.build_plants().ok()?;
+        let lin = |d: Direction| match &plants {
+            ScenarioPlants::TwoChamber(p) => Some(linearise(&p[0].plant, d)),
+            ScenarioPlants::Paper(p) => Some(linearise(&p[0].plant, d)),
+            _ => None,
+        };
+        let ts = 1.0 / s.sample.rate_hz;
+        Some(Self {
+            ab: [lin(Direction::Extension)?, lin(Direction::Retraction)?],
+            unit: s.controller.output_unit.spool_m_per_unit(),
+            delay_s: ts * (f64::from(s.sensing.delay_samples()) + 0.5),
+            sample_period_s: ts,
+        })
     }
-    Some(out)
+}
+
+/// A plant's linearised frequency response from the spool command to the position, for both
+/// directions, on [`POINTS`] log-spaced frequencies up to the scenario's Nyquist frequency.
+/// It does not depend on the controller: one is computed per plant and reused for every
+/// candidate.
+#[derive(Clone, Debug)]
+pub struct PlantResponse {
+    w: Vec<f64>,
+    /// Extension, retraction.
+    p: [Vec<Complex<f64>>; 2],
+    unit: f64,
+    delay_s: f64,
+}
+
+impl PlantResponse {
+    /// The response of `scenario`'s plant, with its sample period, `[sensing] delay_samples`
+    /// and output unit; `None` for a plant model this module does not know.
+    pub fn of(scenario: &Scenario) -> Option<Self> {
+        let lin = Linearised::of(scenario)?;
+        let (w0, w1) = (1e-2f64, PI / lin.sample_period_s);
+        let w: Vec<f64> = (0..=POINTS)
+            .map(|k| w0 * (w1 / w0).powf(k as f64 / POINTS as f64))
+            .collect();
+        let p = lin
+            .ab
+            .each_ref()
+            .map(|(a, b)| w.iter().map(|&w| response(a, b, w)).collect());
+        Some(Self {
+            w,
+            p,
+            unit: lin.unit,
+            delay_s: lin.delay_s,
+        })
+    }
+
+    /// The responses of many plants, in parallel.
+    pub fn of_all(scenarios: &[Scenario]) -> Vec<Option<Self>> {
+        scenarios.par_iter().map(Self::of).collect()
+    }
+
+    /// The margins of the loop closed by `spec` in `direction`, `None` for a law without a
+    /// linear part.
+    pub fn margins_in(&self, spec: &ControllerSpec, direction: Direction) -> Option<LinearMargins> {
+        let p = &self.p[usize::from(direction == Direction::Retraction)];
+        let mut prev: Option<(f64, f64, f64)> = None; // (w, |L|, unwrapped phase)
+        let mut out = LinearMargins {
+            crossover_rad_s: f64::NAN,
+            phase_margin_deg: f64::INFINITY,
+            phase_crossover_rad_s: f64::NAN,
+            gain_margin_db: f64::INFINITY,
+        };
+        let mut offset = 0.0;
+        let mut last_raw = f64::NAN;
+        for (&w, &pw) in self.w.iter().zip(p) {
+            let l =
+                controller(spec, self.unit, w)? * pw * Complex::from_polar(1.0, -w * self.delay_s);
+            let raw = l.arg();
+            if last_raw.is_finite() {
+                let d = raw - last_raw;
+                if d > PI {
+                    offset -= 2.0 * PI;
+                } else if d < -PI {
+                    offset += 2.0 * PI;
+                }
+            }
+            last_raw = raw;
+            let phase = raw + offset;
+            let mag = l.norm();
+            if let Some((pw, pm, pp)) = prev {
+                let t = |a: f64, b: f64, target: f64| ((target - a) / (b - a)).clamp(0.0, 1.0);
+                if out.crossover_rad_s.is_nan() && pm >= 1.0 && mag < 1.0 {
+                    let f = t(pm.ln(), mag.ln(), 0.0);
+                    out.crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
+                    out.phase_margin_deg = 180.0 + (pp + f * (phase - pp)).to_degrees();
+                }
+                if out.phase_crossover_rad_s.is_nan() && pp > -PI && phase <= -PI {
+                    let f = t(pp, phase, -PI);
+                    out.phase_crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
+                    let m = (pm.ln() + f * (mag.ln() - pm.ln())).exp();
+                    out.gain_margin_db = -20.0 * m.log10();
+                }
+            }
+            prev = Some((w, mag, phase));
+        }
+        Some(out)
+    }
+
+    /// The worse of the two directions' margins ([`LinearMargins::worse`]).
+    pub fn margins(&self, spec: &ControllerSpec) -> Option<LinearMargins> {
+        Some(LinearMargins::worse(
+            self.margins_in(spec, Direction::Extension)?,
+            self.margins_in(spec, Direction::Retraction)?,
+        ))
+    }
+}
+
+/// The open loop `L(jω) = C(jω)·P(jω)·e^{−jωT(d+½)}` of controller `index` of `scenario` in
+/// one direction of motion at `w_rad_s`, `None` for a law without a linear part or a plant
+/// model this module does not know.
+pub fn open_loop(
+    scenario: &Scenario,
+    index: usize,
+    direction: Direction,
+    w_rad_s: f64,
+) -> Option<Complex<f64>> {
+    let lin = Linearised::of(scenario)?;
+    let spec = scenario.controllers.get(index)?;
+    let (a, b) = &lin.ab[usize::from(direction == Direction::Retraction)];
+    Some(
+        controller(spec, lin.unit, w_rad_s)?
+            * response(a, b, w_rad_s)
+            * Complex::from_polar(1.0, -w_rad_s * lin.delay_s),
+    )
+}
+
+/// The margins of controller `index` of `scenario` (the worse direction), `None` for a law
+/// without a linear part or a plant model this module does not know.
+pub fn margins(scenario: &Scenario, index: usize) -> Option<LinearMargins> {
+    PlantResponse::of(scenario)?.margins(scenario.controllers.get(index)?)
+}
+
+/// The margins of controller `index` of `scenario` in one direction of motion.
+pub fn margins_in(
+    scenario: &Scenario,
+    index: usize,
+    direction: Direction,
+) -> Option<LinearMargins> {
+    PlantResponse::of(scenario)?.margins_in(scenario.controllers.get(index)?, direction)
 }

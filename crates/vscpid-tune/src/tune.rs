@@ -5,9 +5,9 @@
 //! random numbers).
 //!
 //! **Constraints.** A candidate is feasible when, on at least `required_fraction` of the
-//! plants (all, by default), every enforced run constraint holds, and the spread's nominal
-//! plant (the identified estimates, or the scenario's plant) meets the Theorem 1 conditions
-//! (VSCPID) and the linearised margins. The optimiser minimises
+//! plants (all, by default), every enforced run constraint and the linearised margins of
+//! that plant ([`crate::linear`], the worse direction of motion) hold, and the Theorem 1
+//! conditions (VSCPID) hold for the design model. The optimiser minimises
 //! `objective / objective(start)` over feasible candidates and `PENALTY·(1 + violation)`
 //! over infeasible ones, where the violation is the mean over the plants of `ln(1 + s)` of
 //! each constraint's relative shortfall `s`, summed over the constraints: every feasible
@@ -34,7 +34,7 @@ use vscpid_study::sim::MetricKind;
 use crate::constraints::{ConstraintObserver, Enforce, Limits, PlantLimits, RunConstraints, NAMES};
 use crate::error::TuneError;
 use crate::keys::TunedKeys;
-use crate::linear::{margins, LinearMargins};
+use crate::linear::{LinearMargins, PlantResponse};
 use crate::plants::{out_of_sample_seed, plants, PlantSpread};
 
 /// Cost of an infeasible candidate (plus its violation).
@@ -146,8 +146,8 @@ pub struct Evaluation {
     pub values: Vec<f64>,
     /// The aggregated metric over the plants that completed.
     pub objective: f64,
-    /// The fraction of plants on which each constraint of [`NAMES`] holds (Theorem 1 and the
-    /// margins: 1 or 0, from the spread's nominal plant; `NaN` where not applicable).
+    /// The fraction of plants on which each constraint of [`NAMES`] holds (Theorem 1: 1 or 0,
+    /// one check of the design model; `NaN` where not applicable).
     pub pass_fraction: [f64; 8],
     /// Each constraint's worst relative margin over the plants.
     pub worst_margin: [f64; 8],
@@ -155,7 +155,8 @@ pub struct Evaluation {
     pub feasible: bool,
     /// The violation (0 when feasible).
     pub violation: f64,
-    /// The linearised margins of the spread's nominal plant.
+    /// The linearised margins on the spread's nominal plant (the worse direction); the
+    /// constraints take them on every plant.
     pub linear: Option<LinearMargins>,
     /// The mean roughness over the plants (m/s of spool command).
     pub mean_roughness_m_per_s: f64,
@@ -218,11 +219,28 @@ pub struct TuneResult {
     pub limits: Limits,
 }
 
+/// Plants with their linearised responses (computed once, reused by every candidate).
+struct PlantSet {
+    scenarios: Vec<Scenario>,
+    responses: Vec<Option<PlantResponse>>,
+}
+
+impl PlantSet {
+    fn new(scenarios: Vec<Scenario>) -> Self {
+        let responses = PlantResponse::of_all(&scenarios);
+        Self {
+            scenarios,
+            responses,
+        }
+    }
+}
+
 struct Evaluator<'a> {
     keys: &'a TunedKeys,
     /// The spread's nominal plant (the identified estimates, or the base).
     center: &'a Scenario,
-    plants: &'a [Scenario],
+    center_response: Option<PlantResponse>,
+    plants: &'a PlantSet,
     options: &'a TuneOptions,
     theorem1: Option<&'a Theorem1Fn<'a>>,
     vs_law: bool,
@@ -235,14 +253,17 @@ pub fn delay_samples(s: &Scenario) -> u32 {
 }
 
 impl Evaluator<'_> {
-    fn evaluate(&self, values: &[f64], plants: &[Scenario]) -> Result<Evaluation, TuneError> {
+    fn evaluate(&self, values: &[f64], plants: &PlantSet) -> Result<Evaluation, TuneError> {
         let o = self.options;
         let l = &o.limits;
         let idx = self.keys.controller;
-        let runs: Vec<(RunConstraints, f64, PlantLimits)> = plants
+        let runs: Vec<(RunConstraints, f64, PlantLimits, Option<LinearMargins>)> = plants
+            .scenarios
             .par_iter()
-            .map(|p| -> Result<_, TuneError> {
+            .zip(&plants.responses)
+            .map(|(p, resp)| -> Result<_, TuneError> {
                 let s = self.keys.apply(p, values)?;
+                let linear = resp.as_ref().and_then(|r| r.margins(&s.controllers[idx]));
                 let pl = PlantLimits::of(&s);
                 let mut obs = ConstraintObserver::new(pl.spool_stroke_m);
                 let r = run_classified(&s, idx, o.metric.needs(), &mut [&mut obs])?;
@@ -254,20 +275,33 @@ impl Evaluator<'_> {
                     .and_then(|sum| o.metric.value(&sum.metrics).ok())
                     .filter(|v| v.is_finite())
                     .unwrap_or(f64::NAN);
-                Ok((obs.result(completed), metric, pl))
+                Ok((obs.result(completed), metric, pl, linear))
             })
             .collect::<Result<_, _>>()?;
         let n = runs.len() as f64;
         let mut pass = [0.0; 8];
         let mut worst = [f64::INFINITY; 8];
         let mut shortfall = [0.0; 8];
-        for (rc, _, pl) in &runs {
+        let mut tally = |c: usize, m: f64| {
+            if m >= 0.0 {
+                pass[c] += 1.0 / n;
+            }
+            worst[c] = worst[c].min(m);
+            shortfall[c] += (-m).clamp(0.0, 1e6).ln_1p() / n;
+        };
+        let mut linear_applies = false;
+        for (rc, _, pl, lm) in &runs {
             for (c, m) in rc.margins(l, pl).into_iter().enumerate() {
-                if m >= 0.0 {
-                    pass[c] += 1.0 / n;
+                tally(c, m);
+            }
+            // The linearised margins of this plant.
+            if let Some(lm) = lm {
+                linear_applies = true;
+                let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
+                let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
+                for (c, m) in [(6, gm), (7, pm)] {
+                    tally(c, if m.is_nan() { -1.0 } else { m });
                 }
-                worst[c] = worst[c].min(m);
-                shortfall[c] += (-m).max(0.0).ln_1p() / n;
             }
         }
         // Theorem 1 (VSCPID), on the nominal plant.
@@ -290,27 +324,17 @@ impl Evaluator<'_> {
             pass[5] = f64::NAN;
             worst[5] = f64::NAN;
         }
-        // The linearised margins of the spread's nominal plant.
-        let center = self.keys.apply(self.center, values)?;
-        let linear = margins(&center, idx, delay_samples(&center));
-        match linear {
-            Some(lm) => {
-                let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
-                let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
-                for (c, m) in [(6, gm), (7, pm)] {
-                    let m = if m.is_nan() { -1.0 } else { m };
-                    pass[c] = if m >= 0.0 { 1.0 } else { 0.0 };
-                    worst[c] = m;
-                    shortfall[c] = (-m).clamp(0.0, 1e6).ln_1p();
-                }
-            }
-            None => {
-                for c in [6, 7] {
-                    pass[c] = f64::NAN;
-                    worst[c] = f64::NAN;
-                }
+        if !linear_applies {
+            for c in [6, 7] {
+                pass[c] = f64::NAN;
+                worst[c] = f64::NAN;
             }
         }
+        // The linearised margins of the spread's nominal plant, as reported.
+        let linear = match &self.center_response {
+            Some(r) => r.margins(&self.keys.apply(self.center, values)?.controllers[idx]),
+            None => None,
+        };
         let on = enforced(&l.enforce);
         let mut feasible = true;
         let mut violation = 0.0;
@@ -318,7 +342,8 @@ impl Evaluator<'_> {
             if !on[c] || pass[c].is_nan() {
                 continue;
             }
-            let need = if c < 5 { o.required_fraction } else { 1.0 };
+            // Theorem 1 is one check of the design model; the others hold per plant.
+            let need = if c == 5 { 1.0 } else { o.required_fraction };
             if pass[c] + 1e-12 < need {
                 feasible = false;
                 violation += shortfall[c].max(1e-6);
@@ -462,11 +487,12 @@ pub fn tune(
     }
     // Theorem 1 is the VSCPID law's theorem.
     let vs_law = matches!(base.controllers[keys.controller], ControllerSpec::Vscpid(_));
-    let in_sample = plants(base, spread, o.plants, o.seed)?;
+    let in_sample = PlantSet::new(plants(base, spread, o.plants, o.seed)?);
     let center = crate::plants::center(base, spread)?;
     let ev = Evaluator {
         keys: &keys,
         center: &center,
+        center_response: PlantResponse::of(&center),
         plants: &in_sample,
         options: o,
         theorem1,
@@ -563,15 +589,18 @@ pub fn tune(
         o.out_of_sample.max(1),
         out_of_sample_seed(o.seed),
     )?;
-    let oos: Vec<Scenario> = if o.out_of_sample == 0 {
+    let oos = PlantSet::new(if o.out_of_sample == 0 {
         Vec::new()
     } else {
         oos
-    };
-    let (start_out_of_sample, best_out_of_sample) = if oos.is_empty() {
+    });
+    let (start_out_of_sample, best_out_of_sample) = if oos.scenarios.is_empty() {
         (start.clone(), best.clone())
     } else {
-        progress(&format!("out-of-sample check on {} plants", oos.len()));
+        progress(&format!(
+            "out-of-sample check on {} plants",
+            oos.scenarios.len()
+        ));
         (
             ev.evaluate(&start_values, &oos)?,
             ev.evaluate(&best.values, &oos)?,

@@ -136,7 +136,7 @@ fn a_two_sample_delay_lowers_the_tuned_gain_and_the_margins() {
     eprintln!("kp: {k0} without delay, {k2} with 2 samples");
     assert!(k2 < k0, "{k2} vs {k0}");
     // At the same gain the delay costs phase margin.
-    let same = vscpid_tune::linear::margins(&t0.keys.apply(&d, &[k0]).unwrap(), 0, 2).unwrap();
+    let same = vscpid_tune::linear::margins(&t0.keys.apply(&d, &[k0]).unwrap(), 0).unwrap();
     assert!(same.phase_margin_deg < t0.best.linear.unwrap().phase_margin_deg);
 }
 
