@@ -38,6 +38,7 @@ fn evaluation<'py>(py: Python<'py>, e: &Evaluation) -> PyResult<Bound<'py, PyDic
     d.set_item("feasible", e.feasible)?;
     d.set_item("violation", e.violation)?;
     d.set_item("plants", e.plants)?;
+    d.set_item("all_met_fraction", e.all_met_fraction)?;
     d.set_item("mean_roughness_m_per_s", e.mean_roughness_m_per_s)?;
     let c = PyDict::new(py);
     for ((n, p), m) in NAMES.iter().zip(e.pass_fraction).zip(e.worst_margin) {

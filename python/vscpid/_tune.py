@@ -53,11 +53,9 @@ class TuneResult:
         return self._scenario
 
     def met_out_of_sample(self) -> float:
-        """The lowest pass fraction of any constraint on the out-of-sample plants: each
-        constraint held on at least this share of them."""
-        c = self.evaluations["tuned_out_of_sample"]["constraints"]
-        fractions = [v["pass_fraction"] for v in c.values() if v["pass_fraction"] == v["pass_fraction"]]
-        return min(fractions) if fractions else 1.0
+        """The fraction of the out-of-sample plants on which every enforced constraint held
+        at once with the tuned gains."""
+        return self.evaluations["tuned_out_of_sample"]["all_met_fraction"]
 
     def to_pandas(self):
         """The history as a pandas DataFrame: one row per candidate, the tuned keys, the

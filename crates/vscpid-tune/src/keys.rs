@@ -8,7 +8,13 @@
 //! bandwidth. `kp` (and a VS law's `kp`) defaults to `[K_ref/100, 10·K_ref]` in controller units
 //! (the lightly damped resonance of a cylinder at the valve's null often admits far less),
 //! widened to contain the start; `ki` and `kd` (which may vanish) to `[0, K_ref·ω_c]` and
-//! `[0, 4·K_ref/ω_c]`, widened to ten times the start; other keys to `[start/10, 10·start]`.
+//! `[0, 4·K_ref/ω_c]`, widened to ten times the start (a VS law's `kd`, which Theorem 1 needs
+//! positive, to six decades below that, logarithmic). A VS law's `switching_width` `w`
+//! defaults to `[w_ref/100, 100·w_ref]` (widened to contain the start), `w_ref = h·Kv·ω_h` in
+//! metres of spool: inside the boundary layer the switching term feeds back the acceleration
+//! with the gain `h/w`, which adds `h·Kv·ω_h/(2w)` to the damping ratio of the hydraulic
+//! resonance, 0.5 at `w_ref`. Other keys default to `[start/10, 10·start]`; for VSCPID with
+//! Theorem 1 enforced, [`crate::tune`] raises `h`'s lower bound to the theorem's `h_min`.
 
 use std::collections::BTreeMap;
 use vscpid_identify::params::{unit_of_key, FitParameter};
@@ -94,6 +100,21 @@ impl TunedKeys {
         let unit = scenario.controller.output_unit.spool_m_per_unit();
         let k_ref = scales.reference_gain / unit;
         let wc = scales.crossover_rad_s;
+        let vs_law = matches!(
+            scenario.controllers[index],
+            ControllerSpec::Vspid(_) | ControllerSpec::Vscpid(_)
+        );
+        // The boundary layer whose small-signal acceleration gain `h·unit/w` adds 0.5 to the
+        // damping ratio of the hydraulic resonance (`Δζ = h·unit·Kv·ω_h / (2w)`).
+        let h_start = match table.get("h") {
+            Some(toml::Value::Float(f)) => *f,
+            Some(toml::Value::Integer(i)) => *i as f64,
+            _ => 0.0,
+        };
+        let w_ref = h_start.max(f64::MIN_POSITIVE)
+            * unit
+            * scales.velocity_gain_per_s
+            * scales.hydraulic_rad_s;
         let mut params: Vec<FitParameter> = Vec::new();
         for key in keys {
             let key = key.trim();
@@ -130,7 +151,15 @@ impl TunedKeys {
                     ("kp", _) => ((k_ref / 100.0).min(start), (10.0 * k_ref).max(start)),
                     // Integral and derivative action may vanish.
                     ("ki", _) => (0.0, (k_ref * wc).max(10.0 * start)),
+                    // Theorem 1 (the VS laws) needs `Kd > 0`: six decades, logarithmic.
+                    ("kd", _) if vs_law => {
+                        let hi = (4.0 * k_ref / wc).max(10.0 * start);
+                        ((1e-6 * hi).min(start), hi)
+                    }
                     ("kd", _) => (0.0, (4.0 * k_ref / wc).max(10.0 * start)),
+                    ("switching_width", _) if w_ref.is_finite() && w_ref > 0.0 => {
+                        ((w_ref / 100.0).min(start), (100.0 * w_ref).max(start))
+                    }
                     (_, true) => (start / 10.0, 10.0 * start),
                     (_, false) => (0.0, 1.0),
                 },

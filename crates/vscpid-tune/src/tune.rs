@@ -158,6 +158,9 @@ pub struct Evaluation {
     /// The linearised margins on the spread's nominal plant (the worse direction); the
     /// constraints take them on every plant.
     pub linear: Option<LinearMargins>,
+    /// The fraction of plants on which every enforced constraint holds at once (0 when the
+    /// enforced Theorem 1 fails).
+    pub all_met_fraction: f64,
     /// The mean roughness over the plants (m/s of spool command).
     pub mean_roughness_m_per_s: f64,
     /// The plants run.
@@ -290,9 +293,13 @@ impl Evaluator<'_> {
             shortfall[c] += (-m).clamp(0.0, 1e6).ln_1p() / n;
         };
         let mut linear_applies = false;
+        let on = enforced(&l.enforce);
+        let mut all_met = 0.0;
         for (rc, _, pl, lm) in &runs {
+            let mut plant_ok = true;
             for (c, m) in rc.margins(l, pl).into_iter().enumerate() {
                 tally(c, m);
+                plant_ok &= !on[c] || m >= 0.0;
             }
             // The linearised margins of this plant.
             if let Some(lm) = lm {
@@ -300,8 +307,13 @@ impl Evaluator<'_> {
                 let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
                 let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
                 for (c, m) in [(6, gm), (7, pm)] {
-                    tally(c, if m.is_nan() { -1.0 } else { m });
+                    let m = if m.is_nan() { -1.0 } else { m };
+                    tally(c, m);
+                    plant_ok &= !on[c] || m >= 0.0;
                 }
+            }
+            if plant_ok {
+                all_met += 1.0 / n;
             }
         }
         // Theorem 1 (VSCPID), on the nominal plant.
@@ -335,7 +347,9 @@ impl Evaluator<'_> {
             Some(r) => r.margins(&self.keys.apply(self.center, values)?.controllers[idx]),
             None => None,
         };
-        let on = enforced(&l.enforce);
+        if on[5] && pass[5] == 0.0 {
+            all_met = 0.0;
+        }
         let mut feasible = true;
         let mut violation = 0.0;
         for c in 0..8 {
@@ -358,6 +372,7 @@ impl Evaluator<'_> {
             feasible,
             violation: if feasible { 0.0 } else { violation },
             linear,
+            all_met_fraction: all_met,
             mean_roughness_m_per_s: runs.iter().map(|r| r.0.roughness_m_per_s).sum::<f64>() / n,
             plants: runs.len(),
         })
@@ -481,14 +496,19 @@ pub fn tune(
         ));
     }
     base.validate()?;
-    let keys = TunedKeys::new(base, o.controller.as_deref(), &o.keys, &o.bounds)?;
+    let mut keys = TunedKeys::new(base, o.controller.as_deref(), &o.keys, &o.bounds)?;
     if let Some(why) = o.metric.undefined_for(base) {
         return Err(TuneError::option("--metric", o.metric.name(), why));
     }
     // Theorem 1 is the VSCPID law's theorem.
     let vs_law = matches!(base.controllers[keys.controller], ControllerSpec::Vscpid(_));
-    let in_sample = PlantSet::new(plants(base, spread, o.plants, o.seed)?);
     let center = crate::plants::center(base, spread)?;
+    if vs_law && l.enforce.theorem1 && !o.bounds.contains_key("h") {
+        if let Some(th) = theorem1 {
+            raise_h_to_theorem1(&mut keys, &center, th, l.theorem1_margin)?;
+        }
+    }
+    let in_sample = PlantSet::new(plants(base, spread, o.plants, o.seed)?);
     let ev = Evaluator {
         keys: &keys,
         center: &center,
@@ -518,11 +538,13 @@ pub fn tune(
         1.0
     };
     let history = Mutex::new(vec![start.clone()]);
+    // The search starts from the start clamped into the bounds (a derived bound may exclude
+    // the scenario's own value, which is still evaluated and reported as the start).
     let q0: Vec<f64> = keys
         .params
         .iter()
         .zip(&start_values)
-        .map(|(p, v)| p.to_internal(*v))
+        .map(|(p, v)| p.to_internal(v.clamp(p.lower, p.upper)))
         .collect();
     let mut simplex = vec![q0.clone()];
     for i in 0..q0.len() {
@@ -620,6 +642,41 @@ pub fn tune(
         aggregate: o.aggregate,
         limits: o.limits,
     })
+}
+
+/// Theorem 1's condition C3, `ρ4·h > ρ1α1 + ρ2α2 + ρ3α3 + α4 + α5`, involves `h` alone: its
+/// relative margin `r = 1 − Σ/(ρ4·h)` at the start gives `h_min = h·(1 − r)`, the lower bound of
+/// a tuned `h` (with `min_margin`: `h_min/(1 − min_margin)`). The other gains' conditions stay
+/// constraints.
+fn raise_h_to_theorem1(
+    keys: &mut TunedKeys,
+    center: &Scenario,
+    theorem1: &Theorem1Fn<'_>,
+    min_margin: f64,
+) -> Result<(), TuneError> {
+    let Some(i) = keys.params.iter().position(|p| p.key == "h") else {
+        return Ok(());
+    };
+    let mut start = keys.starts();
+    // Theorem 1 needs every gain positive: evaluate C3 with the other gains made so.
+    for (p, v) in keys.params.iter().zip(start.iter_mut()) {
+        if *v <= 0.0 {
+            *v = p.upper * 1e-3;
+        }
+    }
+    let h = start[i];
+    let Ok(m) = theorem1(&keys.apply(center, &start)?, keys.controller) else {
+        return Ok(());
+    };
+    let h_min = h * (1.0 - m[2]) / (1.0 - min_margin) * (1.0 + 1e-9);
+    if !(h_min.is_finite() && h_min > 0.0) {
+        return Ok(());
+    }
+    let p = &mut keys.params[i];
+    p.lower = h_min;
+    p.upper = p.upper.max(10.0 * h_min);
+    p.log_scale = true;
+    Ok(())
 }
 
 /// Indices of the feasible candidates not dominated in (objective, mean roughness), sorted by

@@ -160,12 +160,7 @@ fn tuned_pid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains()
         ..opts("PID", &["kp", "kd"], Enforce::ALL)
     };
     let r = tune(&parsed.scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
-    let met = r
-        .best_out_of_sample
-        .pass_fraction
-        .iter()
-        .filter(|f| f.is_finite())
-        .fold(1.0f64, |a, b| a.min(*b));
+    let met = r.best_out_of_sample.all_met_fraction;
     eprintln!(
         "PID {:?}: rmse in-sample {} (start {}), out-of-sample {} (start {}); every constraint met on {:.1} % of 200 out-of-sample plants",
         r.best.values, r.best.objective, r.start.objective, r.best_out_of_sample.objective, r.start_out_of_sample.objective, 100.0 * met
@@ -242,9 +237,50 @@ fn excite_identify_tune_and_the_tuned_gains_hold_on_the_true_plant() {
         r.best.values
     );
     assert!(margins.iter().all(|m| *m >= 0.0), "{margins:?}");
-    let lin = vscpid_tune::linear::margins(&on_truth, r.keys.controller, 0).unwrap();
+    let lin = vscpid_tune::linear::margins(&on_truth, r.keys.controller).unwrap();
     assert!(
         lin.gain_margin_db >= 6.0 && lin.phase_margin_deg >= 45.0,
         "{lin:?}"
     );
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes in a debug build; CI runs it with --release"
+)]
+fn tuned_vscpid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains() {
+    // The scenario's VSCPID (the paper's gains with a 1 m/s² boundary layer) chatters the
+    // spool at its stops; tuned with Theorem 1 enforced (`h` kept above the theorem's
+    // `h_min`), the boundary layer widens until the switching term stays smooth.
+    let study = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/tune-twochamber.toml"),
+    )
+    .unwrap();
+    let parsed =
+        vscpid_study::sim::parse_study_scenario(&study, "tune-twochamber.toml", None).unwrap();
+    let spread = PlantSpread::Study(Box::new(parsed.montecarlo));
+    let o = TuneOptions {
+        plants: 64,
+        out_of_sample: 200,
+        evaluations: 120,
+        ..opts(
+            "VSCPID",
+            &["kp", "kd", "h", "switching_width"],
+            Enforce::ALL,
+        )
+    };
+    let r = tune(&parsed.scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
+    let met = r.best_out_of_sample.all_met_fraction;
+    eprintln!(
+        "VSCPID {:?}: rmse in-sample {} (start {}), out-of-sample {} (start {}); every constraint met on {:.1} % of 200 out-of-sample plants (start {:.1} %)",
+        r.best.values, r.best.objective, r.start.objective, r.best_out_of_sample.objective,
+        r.start_out_of_sample.objective, 100.0 * met, 100.0 * r.start_out_of_sample.all_met_fraction
+    );
+    assert!(!r.start.feasible);
+    assert!(met >= 0.95, "{met}");
+    assert!(r.best_out_of_sample.objective < r.start_out_of_sample.objective);
+    // Theorem 1 holds for the tuned gains.
+    assert!(r.best.worst_margin[5] >= 0.0, "{:?}", r.best.worst_margin);
 }

@@ -289,7 +289,7 @@ fn summary_text(r: &TuneResult) -> String {
         "constraints met on every plant: start {}, tuned {} (in-sample); out-of-sample: tuned meets all on {:.1} % of plants",
         r.start.feasible,
         r.best.feasible,
-        100.0 * all_met_fraction(&r.best_out_of_sample, &r.limits.enforce)
+        100.0 * r.best_out_of_sample.all_met_fraction
     );
     if let Some((n, m)) = r.best.binding(&r.limits.enforce) {
         let _ = writeln!(
@@ -298,27 +298,6 @@ fn summary_text(r: &TuneResult) -> String {
         );
     }
     t
-}
-
-/// The fraction of plants on which every enforced run constraint held (the lowest pass
-/// fraction: a lower bound), and 0 when a nominal constraint fails.
-fn all_met_fraction(e: &Evaluation, enforce: &Enforce) -> f64 {
-    let on = [
-        enforce.spool,
-        enforce.roughness,
-        enforce.pressures,
-        enforce.pressures,
-        enforce.stroke,
-        enforce.theorem1,
-        enforce.margins,
-        enforce.margins,
-    ];
-    e.pass_fraction
-        .iter()
-        .zip(on)
-        .filter(|(f, on)| *on && f.is_finite())
-        .map(|(f, _)| *f)
-        .fold(1.0, f64::min)
 }
 
 fn history_header(r: &TuneResult) -> String {
@@ -377,7 +356,7 @@ fn json_eval(e: &Evaluation) -> serde_json::Value {
     };
     serde_json::json!({
         "values": e.values, "objective": f(e.objective), "feasible": e.feasible,
-        "violation": f(e.violation), "plants": e.plants,
+        "violation": f(e.violation), "plants": e.plants, "all_met_fraction": f(e.all_met_fraction),
         "mean_roughness_m_per_s": f(e.mean_roughness_m_per_s),
         "constraints": NAMES.iter().zip(e.pass_fraction).zip(e.worst_margin).map(|((n, p), m)| (n.to_string(), serde_json::json!({"pass_fraction": f(p), "worst_margin": f(m)}))).collect::<serde_json::Map<_, _>>(),
         "linear": e.linear.map(|l| serde_json::json!({"crossover_rad_s": f(l.crossover_rad_s), "gain_margin_db": f(l.gain_margin_db), "phase_margin_deg": f(l.phase_margin_deg)})),
