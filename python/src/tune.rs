@@ -69,7 +69,7 @@ fn evaluation<'py>(py: Python<'py>, e: &Evaluation) -> PyResult<Bound<'py, PyDic
 /// Returns a dict of the results (the fields of `vscpid.TuneResult`). Bad input, and a
 /// constraint no candidate can meet, raise `ValueError` with the library's message.
 #[pyfunction]
-#[pyo3(signature = (scenario, keys, controller, bounds, metric, aggregate, plants, out_of_sample, seed, evaluations, study, identified, fit_csv, limits, ignore, required_fraction, threads))]
+#[pyo3(signature = (scenario, keys, controller, bounds, metric, aggregate, plants, margin_plants, out_of_sample, seed, evaluations, study, identified, fit_csv, limits, ignore, required_fraction, threads))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune_controller<'py>(
     py: Python<'py>,
@@ -80,6 +80,7 @@ pub fn tune_controller<'py>(
     metric: &str,
     aggregate: &str,
     plants: usize,
+    margin_plants: usize,
     out_of_sample: usize,
     seed: u64,
     evaluations: usize,
@@ -171,6 +172,7 @@ pub fn tune_controller<'py>(
             ))
         })?,
         plants,
+        margin_plants,
         out_of_sample,
         seed,
         evaluations,

@@ -91,6 +91,7 @@ def tune(
     metric: str = "rmse",
     aggregate: str = "mean",
     plants: int = 64,
+    margin_plants: int = 1024,
     out_of_sample: int = 200,
     seed: int = 1,
     evaluations: int = 60,
@@ -109,7 +110,8 @@ def tune(
     linearised-margin constraints (``limits``: ``spool_at_stop``, ``roughness``,
     ``pressure_margin``, ``max_pressure``, ``min_margin``, ``gain_margin``, ``phase_margin``;
     ``ignore``: constraints reported but not enforced, or ``"all"``), then checked on
-    ``out_of_sample`` fresh plants.
+    ``out_of_sample`` fresh plants. The linearised margins, cheap without a run, are judged on
+    ``margin_plants`` plants drawn the same way (the in-sample ones and more).
 
     The plants come from ``study`` (a study file whose ``[montecarlo]`` tables give the
     spread; its scenario replaces ``scenario``), ``identification`` (a `vscpid.Identification`:
@@ -124,6 +126,7 @@ def tune(
         tune = [tune]
     for option, value in (
         ("plants", plants),
+        ("margin_plants", margin_plants),
         ("out_of_sample", out_of_sample),
         ("seed", seed),
         ("evaluations", evaluations),
@@ -145,6 +148,7 @@ def tune(
         metric,
         aggregate,
         int(plants),
+        int(margin_plants),
         int(out_of_sample),
         int(seed),
         int(evaluations),

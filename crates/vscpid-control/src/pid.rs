@@ -85,6 +85,7 @@ pub struct PidConfig<T> {
     derivative: DerivativeMode<T>,
     limits: OutputLimits<T>,
     anti_windup: AntiWindup<T>,
+    velocity_feedforward: T,
 }
 
 impl<T: Real> PidConfig<T> {
@@ -118,6 +119,22 @@ impl<T: Real> PidConfig<T> {
             derivative,
             limits,
             anti_windup,
+            velocity_feedforward: T::ZERO,
+        })
+    }
+
+    /// The configuration with a velocity feedforward `Kff` (output units per m/s): the output
+    /// gains `+Kff·x2d`, the reference velocity times `Kff` (`Kff = 1/Kv`, the inverse of the
+    /// valve-cylinder velocity gain, makes the valve open as far as the reference's speed
+    /// needs, so the loop corrects only what the feedforward misses). Default 0: none.
+    ///
+    /// # Errors
+    /// [`ConfigError::NonFinite`] / [`ConfigError::Negative`] for `"velocity_feedforward"`.
+    pub fn with_velocity_feedforward(self, kff: T) -> Result<Self, ConfigError> {
+        non_negative(kff, "velocity_feedforward")?;
+        Ok(Self {
+            velocity_feedforward: kff,
+            ..self
         })
     }
 
@@ -136,6 +153,10 @@ impl<T: Real> PidConfig<T> {
     /// The anti-windup strategy.
     pub fn anti_windup(&self) -> AntiWindup<T> {
         self.anti_windup
+    }
+    /// The velocity feedforward `Kff` (output units per m/s; 0: none).
+    pub fn velocity_feedforward(&self) -> T {
+        self.velocity_feedforward
     }
 }
 
@@ -289,6 +310,17 @@ fn pd<T: Real>(g: &PidGains<T>, e1: T, d: T) -> T {
     -add(mul(g.kp, e1), mul(g.kd, d))
 }
 
+/// The PD part plus the velocity feedforward `Kff·x2d` (the PD part itself, bit for bit,
+/// without one).
+#[inline]
+pub(crate) fn with_feedforward<T: Real>(pd_term: T, kff: T, reference_velocity: T) -> T {
+    if kff == T::ZERO {
+        pd_term
+    } else {
+        add(pd_term, mul(kff, reference_velocity))
+    }
+}
+
 impl<T: Real> ControlLaw<T> for Pid<T> {
     fn update(&mut self, signals: &TrackingSignals<T>, dt: T) -> ControlOutput<T> {
         if !signals.is_finite() {
@@ -330,7 +362,11 @@ impl<T: Real> ControlLaw<T> for Pid<T> {
             }
         };
 
-        let pd_term = pd(g, e1, derivative);
+        let pd_term = with_feedforward(
+            pd(g, e1, derivative),
+            cfg.velocity_feedforward,
+            signals.reference_velocity,
+        );
         // Backward-Euler integration step (paper sign): ΔI = -Ki*e1*dt.
         let step = -mul(mul(g.ki, e1), dt);
         let candidate = add(st.integral, step);
@@ -420,6 +456,53 @@ mod tests {
             aw,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn velocity_feedforward_adds_kff_times_the_reference_velocity() {
+        // On the reference (e1 = e2 = 0) the output is the feedforward alone; off it, the PD
+        // part plus the feedforward: 1000·0.01 + 80·(-0.05) → -(10 - 4) + 2·0.3 = -5.4.
+        let limits = OutputLimits::try_new(-1e6, 1e6).unwrap();
+        let gains = PidGains {
+            kp: 1000.0,
+            ki: 0.0,
+            kd: 80.0,
+        };
+        let cfg = PidConfig::try_new(
+            gains,
+            DerivativeMode::MeasuredRate,
+            limits,
+            AntiWindup::None,
+        )
+        .unwrap()
+        .with_velocity_feedforward(2.0)
+        .unwrap();
+        let mut pid = Pid::new(cfg);
+        let on = TrackingSignals {
+            reference_position: 0.1,
+            reference_velocity: 0.3,
+            reference_acceleration: 0.0,
+            reference_jerk: 0.0,
+            position: 0.1,
+            velocity: 0.3,
+            acceleration: 0.0,
+        };
+        assert_eq!(pid.update(&on, 1e-4).u, 0.6);
+        let off = TrackingSignals {
+            position: 0.11,
+            velocity: 0.25,
+            ..on
+        };
+        let out = pid.update(&off, 1e-4);
+        assert!(
+            (out.u - (-(1000.0 * 0.01 + 80.0 * -0.05) + 0.6)).abs() < 1e-12,
+            "{}",
+            out.u
+        );
+        assert!(matches!(
+            cfg.with_velocity_feedforward(-1.0),
+            Err(ConfigError::Negative { .. })
+        ));
     }
 
     #[test]

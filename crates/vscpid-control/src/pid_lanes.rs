@@ -9,7 +9,7 @@
 //! integration's two cuts, the limits) written as selects with the scalar comparisons.
 
 use crate::lanes::{self, faults, map2, LimitLanes, OutputLanes, SignalLanes};
-use crate::pid::{DtFactors, PidState};
+use crate::pid::{with_feedforward, DtFactors, PidState};
 use crate::{AntiWindup, DerivativeMode, Fault, Pid, PidConfig, Real};
 
 /// How every lane obtains `e1'`: one [`DerivativeMode`] kind for all lanes.
@@ -39,6 +39,7 @@ pub struct PidLanes<T, const L: usize> {
     kp: [T; L],
     ki: [T; L],
     kd: [T; L],
+    kff: [T; L],
     derivative: DerivativeLanes<T, L>,
     anti_windup: AntiWindupLanes,
     limits: LimitLanes<T, L>,
@@ -94,6 +95,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
             kp: core::array::from_fn(|i| configs[i].gains().kp),
             ki: core::array::from_fn(|i| configs[i].gains().ki),
             kd: core::array::from_fn(|i| configs[i].gains().kd),
+            kff: core::array::from_fn(|i| configs[i].velocity_feedforward()),
             derivative,
             anti_windup,
             limits: LimitLanes {
@@ -159,9 +161,13 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
             }),
         };
         let pd_term: [T; L] = lanes::each(|i| {
-            -lanes::add(
-                lanes::mul(self.kp[i], e1[i]),
-                lanes::mul(self.kd[i], derivative[i]),
+            with_feedforward(
+                -lanes::add(
+                    lanes::mul(self.kp[i], e1[i]),
+                    lanes::mul(self.kd[i], derivative[i]),
+                ),
+                self.kff[i],
+                signals.reference_velocity[i],
             )
         });
         // Backward-Euler integration step (paper sign): ΔI = -Ki*e1*dt.

@@ -305,6 +305,7 @@ proptest! {
         kp in prop::array::uniform8(gain()),
         ki in prop::array::uniform8(gain()),
         kd in prop::array::uniform8(gain()),
+        kff in prop::array::uniform8(prop_oneof![Just(0.0), gain()]),
         d in derivative(),
         aw in anti_windup(),
         lim in prop::array::uniform8(limits()),
@@ -313,7 +314,8 @@ proptest! {
     ) {
         let mut laws: [Pid<f64>; L] = core::array::from_fn(|i| {
             let gains = PidGains { kp: kp[i], ki: ki[i], kd: kd[i] };
-            Pid::new(PidConfig::try_new(gains, d[i], lim[i], aw[i]).expect("valid"))
+            let cfg = PidConfig::try_new(gains, d[i], lim[i], aw[i]).expect("valid");
+            Pid::new(cfg.with_velocity_feedforward(kff[i]).expect("valid"))
         });
         // Lanes made from laws that have already run carry their states.
         for (sig, dt) in steps.iter().take(warm_up) {

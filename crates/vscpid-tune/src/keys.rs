@@ -8,7 +8,8 @@
 //! bandwidth. `kp` (and a VS law's `kp`) defaults to `[K_ref/100, 10·K_ref]` in controller units
 //! (the lightly damped resonance of a cylinder at the valve's null often admits far less),
 //! widened to contain the start; `ki` and `kd` (which may vanish) to `[0, K_ref·ω_c]` and
-//! `[0, 4·K_ref/ω_c]`, widened to ten times the start (a VS law's `kd`, which Theorem 1 needs
+//! `[0, 4·K_ref/ω_c]`, a PID's `velocity_feedforward` to `[0, 2/Kv]` (the feedforward `1/Kv`
+//! opens the valve as far as the reference's speed needs), widened to ten times the start (a VS law's `kd`, which Theorem 1 needs
 //! positive, to six decades below that, logarithmic). A VS law's `switching_width` `w`
 //! defaults to `[w_ref/100, 100·w_ref]` (widened to contain the start), `w_ref = h·Kv·ω_h` in
 //! metres of spool: inside the boundary layer the switching term feeds back the acceleration
@@ -34,6 +35,9 @@ pub struct TunedKeys {
     pub controller_name: String,
     /// The keys, with start, bounds and scale (`FitParameter::key` is the controller's key).
     pub params: Vec<FitParameter>,
+    /// A plant-derived design, per key: `kp = K_ref`, `velocity_feedforward = 1/Kv`,
+    /// `switching_width = w_ref`, the start for the other keys (within the bounds).
+    pub design: Vec<f64>,
 }
 
 fn controller_value(base: &toml::Value, index: usize) -> Option<&toml::Table> {
@@ -91,6 +95,13 @@ impl TunedKeys {
         let table = controller_value(&base, index)
             .ok_or_else(|| TuneError::key("controllers", "not a table"))?
             .clone();
+        let mut table = table;
+        // Keys a scenario leaves out when they are at their default.
+        if table.get("kind").and_then(|v| v.as_str()) == Some("pid") {
+            table
+                .entry("velocity_feedforward")
+                .or_insert(toml::Value::Float(0.0));
+        }
         let numeric: Vec<&str> = table
             .iter()
             .filter(|(_, v)| matches!(v, toml::Value::Float(_) | toml::Value::Integer(_)))
@@ -116,6 +127,7 @@ impl TunedKeys {
             * scales.velocity_gain_per_s
             * scales.hydraulic_rad_s;
         let mut params: Vec<FitParameter> = Vec::new();
+        let mut design = Vec::new();
         for key in keys {
             let key = key.trim();
             if params.iter().any(|p| p.key == key) {
@@ -157,6 +169,11 @@ impl TunedKeys {
                         ((1e-6 * hi).min(start), hi)
                     }
                     ("kd", _) => (0.0, (4.0 * k_ref / wc).max(10.0 * start)),
+                    // Up to twice the feedforward `1/Kv` that matches the valve's velocity gain.
+                    ("velocity_feedforward", _) => (
+                        0.0,
+                        (2.0 / (scales.velocity_gain_per_s * unit)).max(10.0 * start),
+                    ),
                     ("switching_width", _) if w_ref.is_finite() && w_ref > 0.0 => {
                         ((w_ref / 100.0).min(start), (100.0 * w_ref).max(start))
                     }
@@ -176,6 +193,17 @@ impl TunedKeys {
                     format!("the start {start} lies outside the bounds {lower}:{upper}"),
                 ));
             }
+            let reference = match key {
+                "kp" => k_ref,
+                "velocity_feedforward" => 1.0 / (scales.velocity_gain_per_s * unit),
+                "switching_width" if vs_law => w_ref,
+                _ => start,
+            };
+            design.push(if reference.is_finite() {
+                reference.clamp(lower, upper)
+            } else {
+                start
+            });
             params.push(FitParameter {
                 key: key.to_string(),
                 unit: unit_of_key(key),
@@ -199,6 +227,7 @@ impl TunedKeys {
             controller: index,
             controller_name: names[index].clone(),
             params,
+            design,
         })
     }
 

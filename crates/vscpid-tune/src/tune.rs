@@ -109,6 +109,9 @@ pub struct TuneOptions {
     pub aggregate: Aggregate,
     /// In-sample plants (1 for the nominal spread).
     pub plants: usize,
+    /// Plants on which the linearised margins are judged (the in-sample plants and more,
+    /// drawn the same way; no run, so cheap); at least `plants`.
+    pub margin_plants: usize,
     /// Out-of-sample plants of the final check.
     pub out_of_sample: usize,
     /// The plants' seed.
@@ -130,6 +133,7 @@ impl Default for TuneOptions {
             metric: MetricKind::Rmse,
             aggregate: Aggregate::Mean,
             plants: 64,
+            margin_plants: 1024,
             out_of_sample: 200,
             seed: 1,
             evaluations: 60,
@@ -226,14 +230,20 @@ pub struct TuneResult {
 struct PlantSet {
     scenarios: Vec<Scenario>,
     responses: Vec<Option<PlantResponse>>,
+    /// Plants judged on their linearised margins alone (cheap: no run).
+    margin_only: Vec<PlantResponse>,
 }
 
 impl PlantSet {
-    fn new(scenarios: Vec<Scenario>) -> Self {
+    fn new(scenarios: Vec<Scenario>, margin_only: &[Scenario]) -> Self {
         let responses = PlantResponse::of_all(&scenarios);
         Self {
             scenarios,
             responses,
+            margin_only: PlantResponse::of_all(margin_only)
+                .into_iter()
+                .flatten()
+                .collect(),
         }
     }
 }
@@ -285,30 +295,40 @@ impl Evaluator<'_> {
         let mut pass = [0.0; 8];
         let mut worst = [f64::INFINITY; 8];
         let mut shortfall = [0.0; 8];
-        let mut tally = |c: usize, m: f64| {
+        let mut tally = |c: usize, m: f64, n: f64| {
             if m >= 0.0 {
                 pass[c] += 1.0 / n;
             }
             worst[c] = worst[c].min(m);
             shortfall[c] += (-m).clamp(0.0, 1e6).ln_1p() / n;
         };
-        let mut linear_applies = false;
+        // The linearised margins' relative margins (gain, phase) of a loop.
+        let relative = |lm: &LinearMargins| {
+            let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
+            let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
+            [gm, pm].map(|m| if m.is_nan() { -1.0 } else { m })
+        };
+        let spec = &self.keys.apply(self.center, values)?.controllers[idx];
+        let extra: Vec<[f64; 2]> = plants
+            .margin_only
+            .par_iter()
+            .filter_map(|r| r.margins(spec))
+            .map(|lm| relative(&lm))
+            .collect();
+        let with_margins = runs.iter().filter(|r| r.3.is_some()).count() + extra.len();
+        let n_margins = with_margins as f64;
         let on = enforced(&l.enforce);
         let mut all_met = 0.0;
         for (rc, _, pl, lm) in &runs {
             let mut plant_ok = true;
             for (c, m) in rc.margins(l, pl).into_iter().enumerate() {
-                tally(c, m);
+                tally(c, m, n);
                 plant_ok &= !on[c] || m >= 0.0;
             }
             // The linearised margins of this plant.
             if let Some(lm) = lm {
-                linear_applies = true;
-                let gm = (lm.gain_margin_db - l.gain_margin_db) / l.gain_margin_db.max(1e-9);
-                let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
-                for (c, m) in [(6, gm), (7, pm)] {
-                    let m = if m.is_nan() { -1.0 } else { m };
-                    tally(c, m);
+                for (c, m) in [6, 7].into_iter().zip(relative(lm)) {
+                    tally(c, m, n_margins);
                     plant_ok &= !on[c] || m >= 0.0;
                 }
             }
@@ -316,6 +336,11 @@ impl Evaluator<'_> {
                 all_met += 1.0 / n;
             }
         }
+        for m in &extra {
+            tally(6, m[0], n_margins);
+            tally(7, m[1], n_margins);
+        }
+        let linear_applies = with_margins > 0;
         // Theorem 1 (VSCPID), on the nominal plant.
         if self.vs_law {
             if let Some(th) = self.theorem1 {
@@ -454,6 +479,13 @@ pub fn tune(
     if !(1..=100_000).contains(&o.plants) {
         return Err(TuneError::option("--plants", o.plants, "in [1, 100000]"));
     }
+    if o.margin_plants > 100_000 {
+        return Err(TuneError::option(
+            "--margin-plants",
+            o.margin_plants,
+            "in [0, 100000]",
+        ));
+    }
     if o.out_of_sample > 100_000 {
         return Err(TuneError::option(
             "--out-of-sample",
@@ -508,7 +540,16 @@ pub fn tune(
             raise_h_to_theorem1(&mut keys, &center, th, l.theorem1_margin)?;
         }
     }
-    let in_sample = PlantSet::new(plants(base, spread, o.plants, o.seed)?);
+    // The in-sample plants, and for the margins alone (no run, a product of precomputed
+    // responses) `margin_plants` in all: the margins fail in the spread's tails.
+    let mut drawn = plants(base, spread, o.plants.max(o.margin_plants), o.seed)?;
+    let margin_only = if matches!(spread, PlantSpread::Nominal) {
+        Vec::new()
+    } else {
+        drawn.split_off(o.plants.min(drawn.len()))
+    };
+    drawn.truncate(o.plants);
+    let in_sample = PlantSet::new(drawn, &margin_only);
     let ev = Evaluator {
         keys: &keys,
         center: &center,
@@ -537,14 +578,67 @@ pub fn tune(
     } else {
         1.0
     };
-    let history = Mutex::new(vec![start.clone()]);
-    // The search starts from the start clamped into the bounds (a derived bound may exclude
-    // the scenario's own value, which is still evaluated and reported as the start).
-    let q0: Vec<f64> = keys
+    let cost_of = |e: &Evaluation| {
+        if e.feasible && e.objective.is_finite() {
+            e.objective / scale
+        } else {
+            PENALTY * (1.0 + e.violation)
+        }
+    };
+    // The search starts from the better of the start (clamped into the bounds: a derived
+    // bound may exclude the scenario's own value, which is still reported as the start) and
+    // the plant-derived design of the keys.
+    let clamped: Vec<f64> = keys
         .params
         .iter()
         .zip(&start_values)
-        .map(|(p, v)| p.to_internal(v.clamp(p.lower, p.upper)))
+        .map(|(p, v)| v.clamp(p.lower, p.upper))
+        .collect();
+    let kp_design = largest_p_gain(&in_sample, l.gain_margin_db);
+    let design: Vec<f64> = keys
+        .params
+        .iter()
+        .zip(&keys.design)
+        .map(|(p, v)| {
+            let v = match (p.key.as_str(), kp_design) {
+                ("kp", Some(k)) => 0.9 * k,
+                // The design is a P loop (with feedforward): other feedback at its lower bound.
+                ("ki" | "kd", _) => p.lower,
+                _ => *v,
+            };
+            v.clamp(p.lower, p.upper)
+        })
+        .collect();
+    let mut history = vec![start.clone()];
+    let mut from = if clamped == start_values {
+        (cost_of(&start), clamped)
+    } else {
+        let e = ev.evaluate(&clamped, &in_sample)?;
+        let c = cost_of(&e);
+        history.push(e);
+        (c, clamped)
+    };
+    if design != from.1 {
+        let e = ev.evaluate(&design, &in_sample)?;
+        let c = cost_of(&e);
+        progress(&format!(
+            "plant-derived design: {} {} = {:.4e}, {}",
+            o.aggregate.name(),
+            o.metric.name(),
+            e.objective,
+            if e.feasible { "feasible" } else { "infeasible" }
+        ));
+        history.push(e);
+        if c < from.0 {
+            from = (c, design);
+        }
+    }
+    let history = Mutex::new(history);
+    let q0: Vec<f64> = keys
+        .params
+        .iter()
+        .zip(&from.1)
+        .map(|(p, v)| p.to_internal(*v))
         .collect();
     let mut simplex = vec![q0.clone()];
     for i in 0..q0.len() {
@@ -611,11 +705,14 @@ pub fn tune(
         o.out_of_sample.max(1),
         out_of_sample_seed(o.seed),
     )?;
-    let oos = PlantSet::new(if o.out_of_sample == 0 {
-        Vec::new()
-    } else {
-        oos
-    });
+    let oos = PlantSet::new(
+        if o.out_of_sample == 0 {
+            Vec::new()
+        } else {
+            oos
+        },
+        &[],
+    );
     let (start_out_of_sample, best_out_of_sample) = if oos.scenarios.is_empty() {
         (start.clone(), best.clone())
     } else {
@@ -642,6 +739,26 @@ pub fn tune(
         aggregate: o.aggregate,
         limits: o.limits,
     })
+}
+
+/// The largest proportional gain (controller units) whose loop meets `gain_margin_db` on every
+/// plant with a linear model: `10^((GM₁ − limit)/20)` from each plant's gain margin `GM₁` at
+/// unit gain, the smallest over the plants.
+fn largest_p_gain(plants: &PlantSet, gain_margin_db: f64) -> Option<f64> {
+    let unit_p = ControllerSpec::Pid(vscpid_sim::scenario::PidSpec {
+        kp: 1.0,
+        ki: 0.0,
+        kd: 0.0,
+        ..Default::default()
+    });
+    plants
+        .responses
+        .iter()
+        .flatten()
+        .filter_map(|r| r.margins(&unit_p))
+        .map(|m| 10f64.powf((m.gain_margin_db - gain_margin_db) / 20.0))
+        .filter(|k| k.is_finite() && *k > 0.0)
+        .reduce(f64::min)
 }
 
 /// Theorem 1's condition C3, `ρ4·h > ρ1α1 + ρ2α2 + ρ3α3 + α4 + α5`, involves `h` alone: its

@@ -154,10 +154,14 @@ fn tuned_pid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains()
     let parsed =
         vscpid_study::sim::parse_study_scenario(&study, "tune-twochamber.toml", None).unwrap();
     let spread = PlantSpread::Study(Box::new(parsed.montecarlo));
+    // Tuned with the velocity feedforward: a loop robust on every plant of the spread has
+    // a low crossover (the resonance at the valve's null is lightly damped on the low-leakage
+    // plants), and the feedforward supplies the speed the loop cannot.
     let o = TuneOptions {
         plants: 64,
         out_of_sample: 200,
-        ..opts("PID", &["kp", "kd"], Enforce::ALL)
+        evaluations: 60,
+        ..opts("PID", &["kp", "kd", "velocity_feedforward"], Enforce::ALL)
     };
     let r = tune(&parsed.scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
     let met = r.best_out_of_sample.all_met_fraction;
@@ -165,6 +169,7 @@ fn tuned_pid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains()
         "PID {:?}: rmse in-sample {} (start {}), out-of-sample {} (start {}); every constraint met on {:.1} % of 200 out-of-sample plants",
         r.best.values, r.best.objective, r.start.objective, r.best_out_of_sample.objective, r.start_out_of_sample.objective, 100.0 * met
     );
+    assert!(!r.start.feasible);
     assert!(met >= 0.95, "{met}");
     assert!(r.best_out_of_sample.objective < r.start_out_of_sample.objective);
 }

@@ -57,6 +57,10 @@ pub struct Args {
     /// In-sample plants (a study file or --fit-csv; the nominal plant alone otherwise).
     #[arg(long, default_value_t = 64)]
     pub plants: usize,
+    /// Plants on which the linearised margins are judged: the in-sample plants and more drawn
+    /// the same way (cheap: no run; the margins fail in a spread's tails).
+    #[arg(long, default_value_t = 1024)]
+    pub margin_plants: usize,
     /// Fresh plants of the out-of-sample check.
     #[arg(long, default_value_t = 200)]
     pub out_of_sample: usize,
@@ -177,6 +181,7 @@ fn options(args: &Args) -> Result<TuneOptions> {
         metric: MetricKind::parse(&args.metric, "--metric")?,
         aggregate,
         plants: args.plants,
+        margin_plants: args.margin_plants,
         out_of_sample: args.out_of_sample,
         seed: args.seed,
         evaluations: args.evaluations,

@@ -190,6 +190,7 @@ impl Scenario {
                     limits,
                     aw,
                 )
+                .and_then(|c| c.with_velocity_feedforward(s.velocity_feedforward))
                 .map_err(err)?;
                 ScenarioLaw::Pid(Pid::new(cfg))
             }

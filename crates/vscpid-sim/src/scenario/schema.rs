@@ -278,6 +278,13 @@ pub struct PidSpec {
     pub anti_windup: AntiWindupKind,
     /// Back-calculation tracking time (s), `> 0` (back-calculation only).
     pub tracking_time_s: f64,
+    /// Velocity feedforward `Kff` (units/(m/s)), `>= 0`: the output gains `Kff·x2d`.
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub velocity_feedforward: f64,
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for PidSpec {
@@ -292,6 +299,7 @@ impl Default for PidSpec {
             derivative_time_constant_s: 1e-3,
             anti_windup: AntiWindupKind::Conditional,
             tracking_time_s: 0.01,
+            velocity_feedforward: 0.0,
         }
     }
 }
