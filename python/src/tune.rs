@@ -39,6 +39,10 @@ fn evaluation<'py>(py: Python<'py>, e: &Evaluation) -> PyResult<Bound<'py, PyDic
     d.set_item("violation", e.violation)?;
     d.set_item("plants", e.plants)?;
     d.set_item("all_met_fraction", e.all_met_fraction)?;
+    d.set_item(
+        "roughness_limit_strokes_per_s",
+        e.roughness_limit_strokes_per_s,
+    )?;
     d.set_item("mean_roughness_m_per_s", e.mean_roughness_m_per_s)?;
     let c = PyDict::new(py);
     for ((n, p), m) in NAMES.iter().zip(e.pass_fraction).zip(e.worst_margin) {
@@ -69,7 +73,7 @@ fn evaluation<'py>(py: Python<'py>, e: &Evaluation) -> PyResult<Bound<'py, PyDic
 /// Returns a dict of the results (the fields of `vscpid.TuneResult`). Bad input, and a
 /// constraint no candidate can meet, raise `ValueError` with the library's message.
 #[pyfunction]
-#[pyo3(signature = (scenario, keys, controller, bounds, metric, aggregate, plants, margin_plants, out_of_sample, seed, evaluations, study, identified, fit_csv, limits, ignore, required_fraction, threads))]
+#[pyo3(signature = (scenario, keys, controller, bounds, metric, aggregate, plants, margin_plants, out_of_sample, seed, evaluations, study, identified, fit_csv, limits, ignore, required_fraction, pareto_levels, threads))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune_controller<'py>(
     py: Python<'py>,
@@ -90,6 +94,7 @@ pub fn tune_controller<'py>(
     limits: BTreeMap<String, f64>,
     ignore: Vec<String>,
     required_fraction: f64,
+    pareto_levels: usize,
     threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let given = [study.is_some(), !identified.is_empty(), fit_csv.is_some()];
@@ -178,6 +183,7 @@ pub fn tune_controller<'py>(
         evaluations,
         limits: l,
         required_fraction,
+        pareto_levels,
     };
     let threads = crate::identify::thread_count(threads)?;
     let pool = rayon::ThreadPoolBuilder::new()

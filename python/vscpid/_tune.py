@@ -101,6 +101,7 @@ def tune(
     limits: Optional[Mapping[str, float]] = None,
     ignore: Sequence[str] = (),
     required_fraction: float = 1.0,
+    pareto_levels: int = 0,
     threads: Optional[int] = None,
 ) -> TuneResult:
     """Tunes the keys ``tune`` (``["kp", "kd"]``) of one controller of ``scenario`` (the
@@ -110,7 +111,9 @@ def tune(
     linearised-margin constraints (``limits``: ``spool_at_stop``, ``roughness``,
     ``pressure_margin``, ``max_pressure``, ``min_margin``, ``gain_margin``, ``phase_margin``;
     ``ignore``: constraints reported but not enforced, or ``"all"``), then checked on
-    ``out_of_sample`` fresh plants. The linearised margins, cheap without a run, are judged on
+    ``out_of_sample`` fresh plants. ``pareto_levels`` > 1 is the two-objective mode (metric
+    against control roughness, ε-constraint): that many searches under roughness limits
+    tightened in equal steps, their non-dominated candidates in ``pareto``. The linearised margins, cheap without a run, are judged on
     ``margin_plants`` plants drawn the same way (the in-sample ones and more).
 
     The plants come from ``study`` (a study file whose ``[montecarlo]`` tables give the
@@ -127,6 +130,7 @@ def tune(
     for option, value in (
         ("plants", plants),
         ("margin_plants", margin_plants),
+        ("pareto_levels", pareto_levels),
         ("out_of_sample", out_of_sample),
         ("seed", seed),
         ("evaluations", evaluations),
@@ -158,6 +162,7 @@ def tune(
         {k: float(v) for k, v in (limits or {}).items()},
         list(ignore),
         float(required_fraction),
+        int(pareto_levels),
         threads,
     )
     return TuneResult(d)

@@ -29,6 +29,7 @@ fn tune_writes_the_tuned_scenario_history_and_report() {
         "--evaluations",
         "12",
         "--pareto",
+        "1",
         "--ignore",
         "margins",
         "--out",

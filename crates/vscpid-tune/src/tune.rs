@@ -122,6 +122,10 @@ pub struct TuneOptions {
     pub limits: Limits,
     /// The fraction of in-sample plants on which every run constraint must hold.
     pub required_fraction: f64,
+    /// Levels of the two-objective mode (tracking metric against control roughness): after
+    /// the search, `pareto_levels − 1` further searches under roughness limits tightened in
+    /// equal steps below the best candidate's (the ε-constraint method); 0 or 1: none.
+    pub pareto_levels: usize,
 }
 
 impl Default for TuneOptions {
@@ -139,6 +143,7 @@ impl Default for TuneOptions {
             evaluations: 60,
             limits: Limits::default(),
             required_fraction: 1.0,
+            pareto_levels: 0,
         }
     }
 }
@@ -165,6 +170,9 @@ pub struct Evaluation {
     /// The fraction of plants on which every enforced constraint holds at once (0 when the
     /// enforced Theorem 1 fails).
     pub all_met_fraction: f64,
+    /// The roughness limit it was judged under (spool strokes per second): the options' own,
+    /// or a level of the two-objective mode.
+    pub roughness_limit_strokes_per_s: f64,
     /// The mean roughness over the plants (m/s of spool command).
     pub mean_roughness_m_per_s: f64,
     /// The plants run.
@@ -398,6 +406,7 @@ impl Evaluator<'_> {
             violation: if feasible { 0.0 } else { violation },
             linear,
             all_met_fraction: all_met,
+            roughness_limit_strokes_per_s: l.roughness_strokes_per_s,
             mean_roughness_m_per_s: runs.iter().map(|r| r.0.roughness_m_per_s).sum::<f64>() / n,
             plants: runs.len(),
         })
@@ -478,6 +487,13 @@ pub fn tune(
     let o = options;
     if !(1..=100_000).contains(&o.plants) {
         return Err(TuneError::option("--plants", o.plants, "in [1, 100000]"));
+    }
+    if o.pareto_levels > 100 {
+        return Err(TuneError::option(
+            "--pareto",
+            o.pareto_levels,
+            "in [0, 100]",
+        ));
     }
     if o.margin_plants > 100_000 {
         return Err(TuneError::option(
@@ -640,32 +656,79 @@ pub fn tune(
         .zip(&from.1)
         .map(|(p, v)| p.to_internal(*v))
         .collect();
-    let mut simplex = vec![q0.clone()];
-    for i in 0..q0.len() {
-        let mut v = q0.clone();
-        // Towards the middle of the bounds from a start near a bound.
-        let toward = if (q0[i] - 2.0 * std::f64::consts::PI) > 0.5 {
-            -0.5
-        } else {
-            0.5
+    // A search of `budget` evaluations in all (the history's length included).
+    let run_search = |ev: &Evaluator<'_>, q0: &[f64], budget: usize| -> Result<(), TuneError> {
+        let mut simplex = vec![q0.to_vec()];
+        for i in 0..q0.len() {
+            let mut v = q0.to_vec();
+            // Towards the middle of the bounds from a start near a bound.
+            v[i] += if (q0[i] - 2.0 * std::f64::consts::PI) > 0.5 {
+                -0.5
+            } else {
+                0.5
+            };
+            simplex.push(v);
+        }
+        let cost = Cost {
+            ev,
+            scale,
+            history: &history,
+            progress,
+            budget,
         };
-        v[i] += toward;
-        simplex.push(v);
-    }
-    let cost = Cost {
-        ev: &ev,
-        scale,
-        history: &history,
-        progress,
-        budget: o.evaluations,
+        let solver = NelderMead::new(simplex)
+            .with_sd_tolerance(1e-6)
+            .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
+        let _ = Executor::new(cost, solver)
+            .configure(|s| s.max_iters(o.evaluations as u64))
+            .run()
+            .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
+        Ok(())
     };
-    let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-6)
-        .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
-    let _ = Executor::new(cost, solver)
-        .configure(|s| s.max_iters(o.evaluations as u64))
-        .run()
-        .map_err(|e| TuneError::option("search", "Nelder-Mead", e.to_string()))?;
+    run_search(&ev, &q0, o.evaluations)?;
+    // The two-objective mode (ε-constraint): the search again under tighter roughness limits,
+    // each from the previous level's best.
+    if o.pareto_levels > 1 {
+        let best_so_far = |h: &[Evaluation]| {
+            h.iter()
+                .filter(|e| e.feasible && e.objective.is_finite())
+                .min_by(|a, b| a.objective.total_cmp(&b.objective))
+                .cloned()
+        };
+        let first = best_so_far(&history.lock().expect("no panic while held"));
+        if let Some(first) = first {
+            let r_max = l.roughness_strokes_per_s * (1.0 - first.worst_margin[1]);
+            let mut from = first.values.clone();
+            for k in 1..o.pareto_levels {
+                let eps = r_max * (1.0 - k as f64 / o.pareto_levels as f64);
+                let mut level = o.clone();
+                level.limits.roughness_strokes_per_s = eps;
+                level.limits.enforce.roughness = true;
+                progress(&format!(
+                    "Pareto level {}/{}: roughness at most {eps:.3} strokes/s",
+                    k + 1,
+                    o.pareto_levels
+                ));
+                let lev = Evaluator {
+                    options: &level,
+                    center_response: ev.center_response.clone(),
+                    ..ev
+                };
+                let q: Vec<f64> = keys
+                    .params
+                    .iter()
+                    .zip(&from)
+                    .map(|(p, v)| p.to_internal(*v))
+                    .collect();
+                let n0 = history.lock().expect("no panic while held").len();
+                run_search(&lev, &q, n0 + o.evaluations)?;
+                let h = history.lock().expect("no panic while held");
+                if let Some(b) = best_so_far(&h[n0..]) {
+                    from = b.values;
+                }
+            }
+        }
+    }
     let history = history.into_inner().expect("no panic while held");
     let best = history
         .iter()

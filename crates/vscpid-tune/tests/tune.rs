@@ -289,3 +289,43 @@ fn tuned_vscpid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gain
     // Theorem 1 holds for the tuned gains.
     assert!(r.best.worst_margin[5] >= 0.0, "{:?}", r.best.worst_margin);
 }
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "minutes in a debug build; CI runs it with --release"
+)]
+fn the_two_objective_mode_trades_tracking_for_smoothness_along_its_front() {
+    // ε-constraint: each level's candidates are feasible under its tighter roughness limit,
+    // and the front falls in roughness as the metric rises.
+    let s = example("twochamber-dynamic.toml");
+    let mut o = opts("PID", &["kp", "kd", "velocity_feedforward"], Enforce::ALL);
+    o.evaluations = 30;
+    o.pareto_levels = 4;
+    let r = tune(&s, &PlantSpread::Nominal, &o, None, &|_| {}).unwrap();
+    let limits: std::collections::BTreeSet<u64> = r
+        .history
+        .iter()
+        .map(|e| e.roughness_limit_strokes_per_s.to_bits())
+        .collect();
+    assert_eq!(limits.len(), 4, "one roughness limit per level");
+    for e in r.history.iter().filter(|e| e.feasible) {
+        let stroke = vscpid_tune::constraints::PlantLimits::of(&s).spool_stroke_m;
+        let rough = e.mean_roughness_m_per_s / stroke;
+        assert!(
+            rough <= e.roughness_limit_strokes_per_s * (1.0 + 1e-9),
+            "{rough} > {}",
+            e.roughness_limit_strokes_per_s
+        );
+    }
+    let front: Vec<(f64, f64)> = r
+        .pareto
+        .iter()
+        .map(|&i| (r.history[i].objective, r.history[i].mean_roughness_m_per_s))
+        .collect();
+    eprintln!("front (rmse m, roughness m/s): {front:?}");
+    assert!(front.len() >= 3, "{front:?}");
+    for w in front.windows(2) {
+        assert!(w[1].0 >= w[0].0 && w[1].1 < w[0].1, "{front:?}");
+    }
+}

@@ -104,9 +104,13 @@ pub struct Args {
     /// theorem1, margins (they are still reported).
     #[arg(long, value_delimiter = ',')]
     pub ignore: Vec<String>,
-    /// Also write pareto.csv: the feasible candidates not dominated in (metric, roughness).
-    #[arg(long)]
-    pub pareto: bool,
+    /// The two-objective mode, tracking metric against control roughness: after the search,
+    /// LEVELS − 1 further searches under roughness limits tightened in equal steps below the
+    /// best candidate's (the ε-constraint method), each with the --evaluations budget; writes
+    /// pareto.csv, the feasible candidates not dominated in (metric, mean roughness).
+    /// `--pareto` alone: 5 levels; `--pareto 1`: pareto.csv from the one search.
+    #[arg(long, value_name = "LEVELS", num_args = 0..=1, default_missing_value = "5")]
+    pub pareto: Option<usize>,
     /// Worker threads (default: every core).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -182,6 +186,7 @@ fn options(args: &Args) -> Result<TuneOptions> {
         aggregate,
         plants: args.plants,
         margin_plants: args.margin_plants,
+        pareto_levels: args.pareto.unwrap_or(0),
         out_of_sample: args.out_of_sample,
         seed: args.seed,
         evaluations: args.evaluations,
@@ -311,7 +316,7 @@ fn history_header(r: &TuneResult) -> String {
         h.push(',');
         h += &p.key;
     }
-    h += ",objective,feasible,violation,mean_roughness_m_per_s";
+    h += ",objective,feasible,violation,roughness_limit_strokes_per_s,mean_roughness_m_per_s";
     for n in NAMES {
         let _ = write!(h, ",{n}_pass_fraction,{n}_worst_margin");
     }
@@ -326,10 +331,11 @@ fn history_row(i: usize, e: &Evaluation) -> String {
     }
     let _ = write!(
         row,
-        ",{},{},{},{}",
+        ",{},{},{},{},{}",
         cell(e.objective),
         e.feasible,
         cell(e.violation),
+        cell(e.roughness_limit_strokes_per_s),
         cell(e.mean_roughness_m_per_s)
     );
     for (p, m) in e.pass_fraction.iter().zip(e.worst_margin) {
@@ -410,7 +416,7 @@ fn write_outputs(out: &Path, args: &Args, base: &Scenario, r: &TuneResult) -> Re
         h += &history_row(i, e);
     }
     output::write_bytes(&out.join("history.csv"), h.as_bytes())?;
-    if args.pareto {
+    if args.pareto.is_some() {
         let mut p = history_header(r);
         for &i in &r.pareto {
             p += &history_row(i, &r.history[i]);
