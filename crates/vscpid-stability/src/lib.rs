@@ -18,16 +18,18 @@
 //!   paper's proof treats the non-symmetric Φ as symmetric (see `docs/stability.md`).
 
 mod alphas;
+mod conditions;
 mod envelope;
 mod error;
 mod paper;
 mod rho;
 
 pub use alphas::{disturbance_bound, ramp_rate_n_per_s, Alphas};
-pub use envelope::{
-    evaluate, ConditionResult, DirectionReport, Envelope, OperatingPoint, PlantCoefficientModel,
-    StabilityInputs, StabilityReport, CONDITION_NAMES,
+pub use conditions::{
+    evaluate, ConditionResult, DirectionReport, OperatingPoint, StabilityInputs, StabilityReport,
+    CONDITION_NAMES,
 };
+pub use envelope::{Envelope, PlantCoefficientModel};
 pub use error::StabilityError;
 pub use rho::{rho_at, sign, sliding_variable, validate_gains, vdot_exact, vdot_paper, Qgp};
 /// The shared types of `vscpid-control`: one direction, one `ρ`, one set of VS gains.
