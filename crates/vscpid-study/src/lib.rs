@@ -44,6 +44,7 @@
 mod error;
 pub mod exec;
 pub mod manifest;
+mod normal;
 pub mod output;
 pub mod plot;
 pub mod robustness;

@@ -10,10 +10,10 @@
 use rand::RngCore;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use statrs::distribution::{ContinuousCDF, Normal};
 
 use vscpid_plant::ScalingFactor;
 
+use crate::normal::truncated_std_normal;
 use crate::spec::{Distribution, MonteCarloSpec};
 
 /// Slot of the load size in the per-run stream (after the seven factors).
@@ -34,31 +34,6 @@ pub fn run_rng(seed: u64, index: u64, slot: u64) -> ChaCha8Rng {
 pub fn open_unit(rng: &mut impl RngCore) -> f64 {
     let k = rng.next_u64() >> 12;
     (k as f64 + 0.5) / (1u64 << 52) as f64
-}
-
-fn std_normal() -> Normal {
-    Normal::new(0.0, 1.0).expect("N(0,1) is valid")
-}
-
-/// `(Φ(a), Φ(b))` for standardised truncation bounds (`None` = unbounded).
-pub(crate) fn normal_mass(a: Option<f64>, b: Option<f64>) -> (f64, f64) {
-    let n = std_normal();
-    (a.map_or(0.0, |a| n.cdf(a)), b.map_or(1.0, |b| n.cdf(b)))
-}
-
-/// A truncated standard-normal draw by inverse CDF: `Φ⁻¹(Φ(a) + u·(Φ(b) − Φ(a)))`.
-/// For an upper-tail interval the mirrored form is used so that `Φ` stays far from 1.
-fn truncated_std_normal(u: f64, a: Option<f64>, b: Option<f64>) -> f64 {
-    let n = std_normal();
-    let upper_tail = a.is_some_and(|a| a > 0.0);
-    if upper_tail {
-        // Z in [a, b]  <=>  -Z in [-b, -a]; draw -Z from the lower tail.
-        let (pa, pb) = normal_mass(b.map(|b| -b), a.map(|a| -a));
-        -n.inverse_cdf(pa + u * (pb - pa))
-    } else {
-        let (pa, pb) = normal_mass(a, b);
-        n.inverse_cdf(pa + u * (pb - pa))
-    }
 }
 
 fn clamp_opt(x: f64, low: Option<f64>, high: Option<f64>) -> f64 {

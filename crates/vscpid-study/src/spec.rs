@@ -245,7 +245,7 @@ impl Distribution {
         } = *self
         {
             if std > 0.0 {
-                let (pa, pb) = crate::sampling::normal_mass(
+                let (pa, pb) = crate::normal::normal_mass(
                     low.map(|l| (l - mean) / std),
                     high.map(|h| (h - mean) / std),
                 );
@@ -269,7 +269,7 @@ impl Distribution {
         {
             if sigma > 0.0 {
                 let mu = median.ln();
-                let (pa, pb) = crate::sampling::normal_mass(
+                let (pa, pb) = crate::normal::normal_mass(
                     low.map(|l| (l.ln() - mu) / sigma),
                     high.map(|h| (h.ln() - mu) / sigma),
                 );
