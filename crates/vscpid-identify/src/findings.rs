@@ -1,7 +1,7 @@
 //! The identifiability report: what the fit cannot tell, in words a user can act on.
 
-use crate::identify::{Finding, FindingKind, ParameterEstimate, RecordComparison, SignalFit};
 use crate::record::{Record, Signal};
+use crate::report::{Finding, FindingKind, ParameterEstimate, RecordComparison, SignalFit};
 use crate::stats::Covariance;
 
 /// Correlation beyond which a pair is reported.

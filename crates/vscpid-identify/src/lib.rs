@@ -6,7 +6,7 @@
 //! the noise-weighted output error with Levenberg–Marquardt ([`fit`]), from several starts.
 //! It returns the estimates with standard errors, 95 % confidence intervals and their
 //! correlation ([`stats`]), MATLAB-`compare` fit percentages and residual whiteness per
-//! record and signal, and an identifiability report ([`findings`]) that names what the data
+//! record and signal, and an identifiability report ([`findings`], its types in [`report`]) that names what the data
 //! cannot tell and what measurement would. [`excite()`] designs an excitation for a plant and
 //! simulates its response, for trying the workflow without a bench.
 //!
@@ -22,15 +22,14 @@ pub mod model;
 pub mod params;
 pub mod record;
 pub mod replay;
+pub mod report;
 pub mod scales;
 pub mod stats;
 
 pub use error::IdentifyError;
 pub use excite::{excite, Excitation, ExcitationKind, ExciteOptions};
 pub use fit::Progress;
-pub use identify::{
-    identify, Finding, FindingKind, Identification, IdentifyOptions, InputChoice, NoiseLevel,
-    ParameterEstimate, RecordComparison, SignalFit,
-};
+pub use identify::{identify, Identification, IdentifyOptions, InputChoice, NoiseLevel};
 pub use record::{ColumnMap, Record, Signal};
 pub use replay::InputKind;
+pub use report::{Finding, FindingKind, ParameterEstimate, RecordComparison, SignalFit};
