@@ -146,7 +146,7 @@ impl AtomicFile {
         fs::rename(&self.tmp_path, &self.path)
             .map_err(|e| OutputError::io("cannot rename into", &self.path, e))?;
         self.committed = true;
-        crate::folder::note_written(&self.path);
+        crate::ledger::note_written(&self.path);
         if durable {
             sync_dir(&self.path)
                 .map_err(|e| OutputError::io("cannot sync the directory of", &self.path, e))?;

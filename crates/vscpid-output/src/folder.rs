@@ -62,13 +62,13 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File, OpenOptions, TryLockError};
 use std::io::{Read as _, Seek as _, SeekFrom, Write as _};
-use std::path::{Component, Path, PathBuf};
-use std::sync::Mutex;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use sha2::{Digest as _, Sha256};
 
 use crate::atomic::{self, check_output_path, create_output_dir, prepare_output_dir};
+use crate::ledger;
 use crate::OutputError;
 
 /// The manifest's file name, in the output folder.
@@ -202,41 +202,6 @@ impl Manifest {
     }
 }
 
-/// Files committed below each open output folder, by folder.
-static WRITTEN: Mutex<Vec<(PathBuf, BTreeSet<String>)>> = Mutex::new(Vec::new());
-
-fn written() -> std::sync::MutexGuard<'static, Vec<(PathBuf, BTreeSet<String>)>> {
-    WRITTEN
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-/// `path` relative to `root` with `/` separators, when it lies below `root` (no `..`).
-fn relative(root: &Path, path: &Path) -> Option<String> {
-    let rest = path.strip_prefix(root).ok()?;
-    let mut parts = Vec::new();
-    for c in rest.components() {
-        match c {
-            Component::Normal(p) => parts.push(p.to_string_lossy().into_owned()),
-            Component::CurDir => {}
-            _ => return None,
-        }
-    }
-    (!parts.is_empty()).then(|| parts.join("/"))
-}
-
-/// Called by [`crate::AtomicFile::commit`] for every committed file: records it in each open
-/// output folder that holds it (the manifest itself excepted).
-pub(crate) fn note_written(path: &Path) {
-    for (root, files) in written().iter_mut() {
-        if let Some(rel) = relative(root, path) {
-            if rel != MANIFEST {
-                files.insert(rel);
-            }
-        }
-    }
-}
-
 /// An output folder being written by one command; see the module docs.
 #[derive(Debug)]
 pub struct OutputDir {
@@ -365,7 +330,7 @@ pub fn begin(dir: &Path, command: &str, inputs: Inputs) -> Result<OutputDir, Out
         BTreeMap::new(),
     )
     .write(dir)?;
-    written().push((dir.to_path_buf(), BTreeSet::new()));
+    ledger::open(dir);
     Ok(out)
 }
 
@@ -400,7 +365,7 @@ impl OutputDir {
     /// `<out>/robustness`), refusing a symbolic link on the way, and removes stale
     /// temporaries in it.
     pub fn create_dir(&self, dir: &Path) -> Result<(), OutputError> {
-        if dir != self.root && relative(&self.root, dir).is_none() {
+        if dir != self.root && ledger::relative(&self.root, dir).is_none() {
             return Err(OutputError::OutsideFolder {
                 path: dir.to_path_buf(),
                 root: self.root.clone(),
@@ -430,11 +395,9 @@ impl OutputDir {
 
     /// The files written so far (and forgets the folder).
     fn take_written(&self) -> BTreeSet<String> {
-        let mut w = written();
-        match w.iter().position(|(r, _)| *r == self.root) {
-            Some(i) => w.remove(i).1,
-            None => BTreeSet::new(),
-        }
+        let mut files = ledger::take(&self.root);
+        files.remove(MANIFEST);
+        files
     }
 
     /// Removes the previous run's files this run did not write (and folders that became
@@ -462,7 +425,7 @@ impl OutputDir {
     ) -> Result<BTreeMap<String, String>, OutputError> {
         for old in self.previous.iter().filter(|f| !now.contains(*f)) {
             // Only names below the folder, only regular files (never a link or a folder).
-            let Some(rel) = relative(&self.root, &self.root.join(old)) else {
+            let Some(rel) = ledger::relative(&self.root, &self.root.join(old)) else {
                 continue;
             };
             let path = self.root.join(&rel);

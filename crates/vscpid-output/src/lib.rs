@@ -35,6 +35,7 @@
 pub mod atomic;
 mod error;
 pub mod folder;
+mod ledger;
 
 pub use atomic::{
     check_output_path, durable, node_kind, prepare_output_dir, remove_stale_temporaries,
