@@ -9,7 +9,8 @@ use crate::error::SimError;
 use crate::metrics::{Metrics, MetricsConfig};
 use crate::observer::{Fanout, MetricsObserver, Observer};
 use crate::reference::Reference;
-use crate::runner::{drive, PlantPhase, RunConfig, RunStats};
+use crate::run_config::{PlantPhase, RunConfig, RunStats};
+use crate::runner::drive;
 use crate::sensing::Sensing;
 use crate::simulation::Simulation;
 

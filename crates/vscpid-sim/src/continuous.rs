@@ -33,7 +33,7 @@ use crate::disturbance::{Disturbance, LoadContext};
 use crate::error::SimError;
 use crate::observer::{Observer, SampleRecord};
 use crate::reference::Reference;
-use crate::runner::{PlantPhase, RunConfig, RunStats};
+use crate::run_config::{check_loop, PlantPhase, RunConfig, RunStats};
 use crate::sensing::Sensing;
 
 /// The plant, the reference, the load and a copy of the law: the closed loop as one ODE.
@@ -179,7 +179,7 @@ where
     P: Plant<N>,
     C: ControlLaw<f64> + Clone,
 {
-    crate::runner::check_loop(plants.len(), config)?;
+    check_loop(plants.len(), config)?;
     let cfg = Dopri5Config::try_new(
         solver.rtol,
         solver.atol,

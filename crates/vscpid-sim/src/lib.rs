@@ -44,6 +44,7 @@ pub mod metrics;
 pub mod observer;
 pub mod outcome;
 pub mod reference;
+pub mod run_config;
 pub mod runner;
 pub mod scenario;
 pub mod sensing;
@@ -57,7 +58,8 @@ pub use metrics::{MetricNeeds, Metrics, MetricsConfig};
 pub use observer::{ColumnRecorder, CsvWriter, MetricsObserver, Observer, Recorder, SampleRecord};
 pub use outcome::{run_classified, ClassifiedRun, FailureReason, RunOutcome};
 pub use reference::{Reference, ReferenceSample};
-pub use runner::{drive, run, PlantPhase, RunConfig, RunStats};
+pub use run_config::{PlantPhase, RunConfig, RunStats};
+pub use runner::{drive, run};
 pub use scenario::{
     builtin, builtin_names, convergence_study, run_all, run_scenario, run_scenario_with_metrics,
     OutputUnit, PreparedScenario, RunSummary, Scenario, ScenarioLaw, ScenarioSimulation,

@@ -24,7 +24,7 @@ use crate::disturbance::{Disturbance, LoadContext};
 use crate::error::SimError;
 use crate::observer::SampleRecord;
 use crate::reference::{Reference, ReferenceSample};
-use crate::runner::{PlantPhase, RunConfig, RunStats};
+use crate::run_config::{check_loop, PlantPhase, RunConfig, RunStats};
 use crate::sensing::{PressureAcceleration, Sensing};
 
 /// What a loop does around its sensor and controller (a scenario's `[sensing]` options).
@@ -185,7 +185,7 @@ where
         config: RunConfig,
         options: LoopOptions,
     ) -> Result<Self, SimError> {
-        crate::runner::check_loop(plants_len, &config)?;
+        check_loop(plants_len, &config)?;
         Ok(Self {
             config,
             spool_m_per_unit: config.output_unit.spool_m_per_unit(),

@@ -17,7 +17,7 @@ use crate::disturbance::Disturbance;
 use crate::error::{ScenarioError, SimError};
 use crate::metrics::MetricsConfig;
 use crate::reference::Reference;
-use crate::runner::{PlantPhase, RunConfig};
+use crate::run_config::{PlantPhase, RunConfig};
 
 fn switching(kind: SwitchingKind, width: f64) -> Switching<f64> {
     match kind {

@@ -18,6 +18,7 @@ mod load;
 mod prepared;
 mod run;
 pub mod schema;
+mod summary;
 mod validate;
 
 pub use build::{BoxedLaw, ScenarioLaw, ScenarioPlants};
@@ -25,10 +26,11 @@ pub use builtins::{builtin, builtin_names};
 pub use convergence::convergence_study;
 pub use load::{toml_error_line, MAX_SCENARIO_FILE_BYTES, REQUIRED_FILE_KEYS};
 pub use prepared::{PreparedScenario, ScenarioSimulation};
-pub use run::{run_all, run_scenario, run_scenario_with_metrics, RunSummary};
+pub use run::{run_all, run_scenario, run_scenario_with_metrics};
 pub use schema::{
     AntiWindupKind, ControllerSection, ControllerSpec, DerivativeKind, MetricsSection, OutputUnit,
     PidSpec, PlantModelKind, PlantSection, SampleMode, SampleSpec, Scenario, SmcSpec,
     SwitchingKind, VsSpec,
 };
+pub use summary::RunSummary;
 pub use validate::file_stem;

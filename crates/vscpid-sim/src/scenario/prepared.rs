@@ -6,15 +6,16 @@ use std::borrow::Borrow;
 use vscpid_plant::Plant;
 
 use super::build::{ScenarioLaw, ScenarioPlants};
-use super::run::RunSummary;
 use super::schema::{SampleMode, Scenario};
+use super::summary::RunSummary;
 use crate::continuous::{run_continuous, ContinuousConfig};
 use crate::disturbance::{Disturbance, LoadContext};
 use crate::error::SimError;
 use crate::metrics::{MetricNeeds, MetricsConfig};
 use crate::observer::{Fanout, MetricsObserver, Observer, SampleRecord};
 use crate::reference::{Reference, ReferenceSample};
-use crate::runner::{drive, PlantPhase, RunConfig, RunStats};
+use crate::run_config::{PlantPhase, RunConfig, RunStats};
+use crate::runner::drive;
 use crate::sensing::{AccelerationSource, PressureAcceleration, Sensing};
 use crate::simulation::{Env, LoopCore, LoopOptions, Simulation};
 

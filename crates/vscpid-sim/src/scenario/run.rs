@@ -3,25 +3,10 @@
 
 use super::prepared::PreparedScenario;
 use super::schema::Scenario;
+use super::summary::RunSummary;
 use crate::error::SimError;
-use crate::metrics::{MetricNeeds, Metrics};
+use crate::metrics::MetricNeeds;
 use crate::observer::Observer;
-use crate::runner::RunStats;
-
-/// The result of one run.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct RunSummary {
-    /// Scenario name.
-    pub scenario: String,
-    /// Controller display name.
-    pub controller: String,
-    /// Plant name.
-    pub plant: &'static str,
-    /// Metrics.
-    pub metrics: Metrics,
-    /// Counters.
-    pub stats: RunStats,
-}
 
 /// Runs controller `controller_index` of `scenario` on its true plant (scaled by
 /// `[uncertainty]`), feeding `observers`; the metrics are always computed.
