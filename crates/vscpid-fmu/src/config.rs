@@ -13,7 +13,7 @@ use vscpid_sim::reference::ReferenceSpec;
 use vscpid_sim::scenario::ControllerSpec;
 use vscpid_sim::{Scenario, ScenarioError};
 
-use crate::vars::Params;
+use crate::variable::Params;
 
 /// Which part of the scenario an FMU exports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -12,7 +12,7 @@ use vscpid_control::{ControlLaw, ControlOutput, Fault, TrackingSignals};
 use vscpid_sim::scenario::{AntiWindupKind, ControllerSpec, DerivativeKind, SwitchingKind};
 use vscpid_sim::ScenarioLaw;
 
-use crate::vars::{
+use crate::variable::{
     Access, Causality, EnumType, ParamDef, Params, Value, VarType, Variability, Variable,
 };
 

@@ -11,7 +11,8 @@ use crate::controller::ControllerCore;
 use crate::log::{CallError, Status};
 use crate::looped::LoopCore;
 use crate::plant::{self, PlantCore};
-use crate::vars::{Access, Causality, Params, Value, VarTable, VarType};
+use crate::variable::{Access, Causality, Params, Value, VarType};
+use crate::vars::VarTable;
 
 /// Where an instance is in the FMI 2.0 Co-Simulation state machine (§4.2.4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -285,7 +286,11 @@ impl Instance {
         Ok(())
     }
 
-    fn variable(&self, vr: u32, want: &str) -> Result<(usize, crate::vars::Variable), CallError> {
+    fn variable(
+        &self,
+        vr: u32,
+        want: &str,
+    ) -> Result<(usize, crate::variable::Variable), CallError> {
         let (i, v) = self
             .table
             .get(vr)
@@ -739,7 +744,7 @@ impl Instance {
         Ok(inst)
     }
 
-    fn variable_any(&self, vr: u32) -> Result<(usize, crate::vars::Variable), CallError> {
+    fn variable_any(&self, vr: u32) -> Result<(usize, crate::variable::Variable), CallError> {
         self.table
             .get(vr)
             .map(|(i, v)| (i, v.clone()))

@@ -17,7 +17,7 @@
 //!
 //! ```
 //! use vscpid_fmu::{FmuConfig, Instance, Part};
-//! use vscpid_fmu::vars::Value;
+//! use vscpid_fmu::variable::Value;
 //!
 //! let scenario = vscpid_sim::builtin("paper-static")?;
 //! let config = FmuConfig::new(&scenario, Part::Plant, None)?;
@@ -43,6 +43,7 @@ pub mod looped;
 pub mod package;
 pub mod plant;
 pub mod units;
+pub mod variable;
 pub mod vars;
 mod xml;
 

@@ -12,7 +12,7 @@ use vscpid_sim::SimError;
 use vscpid_sim::{PreparedScenario, ScenarioSimulation};
 
 use crate::log::CallError;
-use crate::vars::{Causality, Value, VarType, Variability, Variable};
+use crate::variable::{Causality, Value, VarType, Variability, Variable};
 
 /// The CSV columns of `vscpid run` (`vscpid_sim::CsvWriter`) as loop outputs: name, unit
 /// (`"u"` for the controller's output unit), description; value references 101, 102, ….

@@ -15,7 +15,8 @@ use vscpid_sim::scenario::PlantModelKind;
 use vscpid_sim::ScenarioError;
 
 use crate::log::CallError;
-use crate::vars::{plant_vr, Params, Value};
+use crate::variable::{Params, Value};
+use crate::vars::plant_vr;
 
 /// The plant with its held inputs over one communication step.
 struct HeldInputs<'a, P> {

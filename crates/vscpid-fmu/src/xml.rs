@@ -5,7 +5,8 @@ use std::fmt::Write;
 use crate::config::{FmuConfig, Part};
 use crate::log::CATEGORIES;
 use crate::units;
-use crate::vars::{Causality, Value, VarTable, VarType, Variability};
+use crate::variable::{Causality, Value, VarType, Variability};
+use crate::vars::VarTable;
 
 /// Escapes `s` for an XML attribute value.
 pub fn escape(s: &str) -> String {
@@ -239,7 +240,7 @@ pub(crate) fn render(config: &FmuConfig, table: &VarTable) -> String {
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     let index_of = |vr: u32| table.get(vr).map(|(i, _)| i + 1);
-    let outputs: Vec<(usize, &crate::vars::Variable)> = table
+    let outputs: Vec<(usize, &crate::variable::Variable)> = table
         .vars
         .iter()
         .enumerate()

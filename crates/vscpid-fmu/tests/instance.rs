@@ -4,7 +4,8 @@
 
 use vscpid_fmu::controller::controller_vr;
 use vscpid_fmu::looped::FIRST_OUTPUT_VR;
-use vscpid_fmu::vars::{plant_vr, Value};
+use vscpid_fmu::variable::Value;
+use vscpid_fmu::vars::plant_vr;
 use vscpid_fmu::{FmuConfig, Instance, Part, Status};
 use vscpid_sim::scenario::PlantModelKind;
 use vscpid_sim::{builtin, run_scenario, Recorder, Scenario};
@@ -337,8 +338,8 @@ fn serialized_states_restore_bit_identical_instances() {
             .vars
             .iter()
             .filter(|v| {
-                v.causality == vscpid_fmu::vars::Causality::Output
-                    && matches!(v.ty, vscpid_fmu::vars::VarType::Real { .. })
+                v.causality == vscpid_fmu::variable::Causality::Output
+                    && matches!(v.ty, vscpid_fmu::variable::VarType::Real { .. })
             })
             .map(|v| v.vr)
             .collect();

@@ -231,7 +231,7 @@ fn parameters_are_scenario_keys_with_the_scenario_values() {
         for v in table
             .vars
             .iter()
-            .filter(|v| v.causality == vscpid_fmu::vars::Causality::Parameter)
+            .filter(|v| v.causality == vscpid_fmu::variable::Causality::Parameter)
         {
             if v.name == "rk4_substeps_per_step" {
                 continue;
@@ -239,18 +239,18 @@ fn parameters_are_scenario_keys_with_the_scenario_values() {
             let at = lookup(&toml, &v.name)
                 .unwrap_or_else(|| panic!("{label}: {} is not a scenario key", v.name));
             match v.start {
-                Some(vscpid_fmu::vars::Value::Real(x)) => {
+                Some(vscpid_fmu::variable::Value::Real(x)) => {
                     assert_eq!(at.as_float(), Some(x), "{label} {}", v.name);
                 }
-                Some(vscpid_fmu::vars::Value::Boolean(b)) => {
+                Some(vscpid_fmu::variable::Value::Boolean(b)) => {
                     assert_eq!(at.as_bool(), Some(b), "{label} {}", v.name);
                 }
-                Some(vscpid_fmu::vars::Value::Integer(n)) => {
+                Some(vscpid_fmu::variable::Value::Integer(n)) => {
                     if let Some(i) = at.as_integer() {
                         assert_eq!(i, i64::from(n), "{label} {}", v.name);
                     } else {
                         // An enumeration: the item's name is the scenario's string.
-                        let vscpid_fmu::vars::VarType::Enumeration(t) = v.ty else {
+                        let vscpid_fmu::variable::VarType::Enumeration(t) = v.ty else {
                             panic!("{label} {}", v.name)
                         };
                         let item = t.items.iter().find(|(_, x, _)| *x == n).unwrap().0;

@@ -21,7 +21,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use crate::config::{path_from_uri, FmuConfig};
 use crate::instance::Instance;
 use crate::log::{category_of, CallError, Status};
-use crate::vars::{Value, VarTable};
+use crate::variable::Value;
+use crate::vars::VarTable;
 
 type Fmi2Status = c_int;
 type Fmi2Component = *mut c_void;
