@@ -4,7 +4,7 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use vscpid_sim::metric_table::METRIC_COLUMNS;
-use vscpid_sim::{run_classified, ColumnRecorder, MetricNeeds, RunSummary, Scenario};
+use vscpid_sim::{ColumnRecorder, MetricNeeds, PreparedScenario, RunSummary, SimError};
 
 use crate::errors::{runtime_error, value_error};
 use crate::scenario::PyScenario;
@@ -42,16 +42,14 @@ struct RunData {
     columns: Vec<Vec<f64>>,
 }
 
-fn run_one(scenario: &Scenario, index: usize) -> Result<RunData, String> {
+fn run_one(prepared: &PreparedScenario, index: usize) -> Result<RunData, SimError> {
     // The columns of `vscpid run`'s CSV, as numbers (no decimal round trip).
     let mut sink = ColumnRecorder::default();
-    let run = run_classified(scenario, index, MetricNeeds::ALL, &mut [&mut sink])
-        .map_err(|e| e.to_string())?;
-    // The `status` column of `metrics.csv`.
-    let status = run.outcome.status();
+    let run = prepared.run_classified(index, MetricNeeds::ALL, &mut [&mut sink])?;
     Ok(RunData {
-        name: scenario.controllers[index].name(),
-        status,
+        name: prepared.scenario().controllers[index].name(),
+        // The `status` column of `metrics.csv`.
+        status: run.outcome.status(),
         summary: run.summary,
         names: sink.names,
         columns: sink.columns,
@@ -64,33 +62,14 @@ fn run_one(scenario: &Scenario, index: usize) -> Result<RunData, String> {
 /// not reach its end), `columns` a dict of numpy arrays, one per column of the simulator's CSV.
 #[pyfunction]
 pub fn run_scenario<'py>(py: Python<'py>, scenario: &PyScenario) -> PyResult<Bound<'py, PyList>> {
-    let s = scenario.inner.clone();
-    let results: Vec<Result<RunData, String>> = py.detach(|| {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..s.controllers.len())
-                .map(|i| {
-                    let s = &s;
-                    scope.spawn(move || run_one(s, i))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join()
-                        .unwrap_or_else(|_| Err("internal: a run panicked".to_string()))
-                })
-                .collect()
-        })
+    let s = &scenario.inner;
+    let results: Result<Vec<RunData>, SimError> = py.detach(|| {
+        let prepared = PreparedScenario::new(s)?;
+        prepared.run_all_with(run_one).into_iter().collect()
     });
+    let results = results.map_err(value_error)?;
     let out = PyList::empty(py);
     for r in results {
-        let r = r.map_err(|e| {
-            if e.starts_with("internal") {
-                runtime_error(e)
-            } else {
-                value_error(e)
-            }
-        })?;
         let metrics = metrics_dict(py, r.summary.as_ref())?;
         let cols = PyDict::new(py);
         for (name, col) in r.names.into_iter().zip(r.columns) {

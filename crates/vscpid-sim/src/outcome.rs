@@ -33,7 +33,7 @@
 use std::fmt;
 
 use crate::observer::{Observer, SampleRecord};
-use crate::scenario::{run_scenario_with_metrics, PlantModelKind, RunSummary, Scenario};
+use crate::scenario::{PlantModelKind, PreparedScenario, RunSummary, Scenario};
 use crate::{MetricNeeds, SimError};
 
 /// Tolerance on the two-chamber model's half stroke before a run counts as having left the
@@ -357,8 +357,9 @@ pub fn classify(
 }
 
 /// Runs controller `controller_index` of `scenario` (as
-/// [`run_scenario_with_metrics`]) with an [`OutcomeObserver`] beside `observers`, and classifies
-/// it.
+/// [`crate::run_scenario_with_metrics`]) with an [`OutcomeObserver`] beside `observers`, and classifies
+/// it. To run several controllers of one scenario, prepare it once and use
+/// [`PreparedScenario::run_classified`].
 ///
 /// # Errors
 /// As [`classify`].
@@ -368,16 +369,37 @@ pub fn run_classified(
     needs: MetricNeeds,
     observers: &mut [&mut dyn Observer],
 ) -> Result<ClassifiedRun, SimError> {
-    let mut watch = OutcomeObserver::new(scenario);
-    let result = {
-        let mut all: Vec<&mut dyn Observer> = Vec::with_capacity(observers.len() + 1);
-        all.push(&mut watch);
-        for o in observers.iter_mut() {
-            all.push(&mut **o);
-        }
-        run_scenario_with_metrics(scenario, controller_index, needs, &mut all)
-    };
-    classify(result, &watch)
+    if controller_index >= scenario.controllers.len() {
+        return Err(SimError::NoSuchController {
+            index: controller_index,
+            count: scenario.controllers.len(),
+        });
+    }
+    PreparedScenario::new(scenario)?.run_classified(controller_index, needs, observers)
+}
+
+impl PreparedScenario {
+    /// [`PreparedScenario::run`] with an [`OutcomeObserver`] beside `observers`, classified.
+    ///
+    /// # Errors
+    /// As [`classify`].
+    pub fn run_classified(
+        &self,
+        index: usize,
+        needs: MetricNeeds,
+        observers: &mut [&mut dyn Observer],
+    ) -> Result<ClassifiedRun, SimError> {
+        let mut watch = OutcomeObserver::new(self.scenario());
+        let result = {
+            let mut all: Vec<&mut dyn Observer> = Vec::with_capacity(observers.len() + 1);
+            all.push(&mut watch);
+            for o in observers.iter_mut() {
+                all.push(&mut **o);
+            }
+            self.run(index, needs, &mut all)
+        };
+        classify(result, &watch)
+    }
 }
 
 /// A number for messages and tables: 4 decimals in `[1e-3, 1e5)`, scientific outside, `0` for

@@ -1,18 +1,18 @@
-//! Machinery shared by the commands that run simulations: loading scenarios, running jobs in
-//! parallel with CSV output, metric tables and figures.
+//! Machinery shared by the commands that run simulations: loading scenarios, a controller's
+//! run with its CSV and trace, metric tables and figures.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{bail, Context as _, Result};
-use rayon::prelude::*;
 use vscpid_sim::metric_table::{metric_cells, METRIC_COLUMNS};
 use vscpid_sim::outcome::{ClassifiedRun, RunOutcome};
-use vscpid_sim::{CsvWriter, MetricNeeds, Observer, RunSummary, SampleRecord, Scenario};
+use vscpid_sim::{
+    CsvWriter, MetricNeeds, Observer, PreparedScenario, RunSummary, SampleRecord, Scenario,
+};
 
 use vscpid_output::{self as output, AtomicFile};
 
 use crate::plot::{self, Trace};
-use crate::progress;
 use crate::report::{num, Block};
 
 /// Loads a scenario from a TOML file, or a built-in by name when no such file exists.
@@ -52,20 +52,7 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
 
 pub use vscpid_sim::scenario::file_stem;
 
-/// One simulation to run.
-#[derive(Clone, Debug)]
-pub struct Job {
-    /// The scenario (plant model already chosen).
-    pub scenario: Scenario,
-    /// Index into `scenario.controllers`.
-    pub controller_index: usize,
-    /// Where the per-sample CSV goes.
-    pub csv_path: PathBuf,
-    /// How it is written.
-    pub csv: CsvOptions,
-}
-
-/// The result of one job.
+/// The result of one controller's run.
 #[derive(Clone, Debug)]
 pub struct RunData {
     /// Controller display name.
@@ -221,30 +208,25 @@ where
     Ok((classified, trace))
 }
 
-/// Runs one job, writing its CSV atomically. A failed run (`vscpid_sim::outcome`) is an
-/// outcome, not an error; I/O problems and invalid scenarios are errors.
-fn execute_job(job: &Job) -> Result<RunData> {
-    let spec = job
-        .scenario
-        .controllers
-        .get(job.controller_index)
-        .with_context(|| format!("no controller #{}", job.controller_index))?;
-    let controller = spec.name();
-    let (classified, trace) = with_csv_and_trace(
-        &job.csv_path,
-        controller.clone(),
-        &job.scenario,
-        job.csv,
-        |obs| {
-            vscpid_sim::run_classified(&job.scenario, job.controller_index, MetricNeeds::ALL, obs)
-                .with_context(|| {
-                    format!("scenario `{}`, controller {controller}", job.scenario.name)
-                })
-        },
-    )?;
+/// Runs controller `index` of `prepared`, writing its CSV atomically into `csv_path`. A
+/// failed run (`vscpid_sim::outcome`) is an outcome, not an error; I/O problems are errors.
+pub fn run_controller(
+    prepared: &PreparedScenario,
+    index: usize,
+    csv_path: &Path,
+    csv: CsvOptions,
+) -> Result<RunData> {
+    let scenario = prepared.scenario();
+    let controller = scenario.controllers[index].name();
+    let (classified, trace) =
+        with_csv_and_trace(csv_path, controller.clone(), scenario, csv, |obs| {
+            prepared
+                .run_classified(index, MetricNeeds::ALL, obs)
+                .with_context(|| format!("scenario `{}`, controller {controller}", scenario.name))
+        })?;
     Ok(RunData {
         controller,
-        model: model_id(&job.scenario).to_string(),
+        model: model_id(scenario).to_string(),
         trace,
         summary: classified.summary,
         outcome: classified.outcome,
@@ -257,21 +239,6 @@ pub fn model_id(scenario: &Scenario) -> &'static str {
         vscpid_sim::scenario::PlantModelKind::Paper => "paper",
         vscpid_sim::scenario::PlantModelKind::Twochamber => "twochamber",
     }
-}
-
-/// Runs `jobs` in parallel (results in the order of `jobs`), with a progress bar.
-pub fn execute_jobs(jobs: &[Job], prefix: &str, quiet: bool) -> Result<Vec<RunData>> {
-    let bar = progress::bar(jobs.len() as u64, prefix, quiet);
-    let results: Vec<Result<RunData>> = jobs
-        .par_iter()
-        .map(|job| {
-            let r = execute_job(job);
-            bar.inc(1);
-            r
-        })
-        .collect();
-    bar.finish_and_clear();
-    results.into_iter().collect()
 }
 
 /// Writes `metrics.csv`: `key_names…, status, METRIC_COLUMNS…`, one row per run: its keys, its

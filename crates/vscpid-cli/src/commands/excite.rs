@@ -92,8 +92,7 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
         .context("--out has no file name")?;
     let ex = excite(&scenario, &options, &reference_name)?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create the folder {}", dir.display()))?;
+        output::prepare_output_dir(dir)?;
     }
     let mut text = format!(
         "# Written by `vscpid excite {}`: the closed loop that produced {} ({} Hz band {:.2} to {:.1} Hz,\n# hydraulic natural frequency {:.1} Hz, peak spool {:.3} mm, holding gain {:.4e} m/m).\n",

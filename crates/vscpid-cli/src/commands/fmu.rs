@@ -62,7 +62,7 @@ pub fn execute(_ctx: &Context, args: &Args) -> Result<()> {
         std::fs::read(&lib_path).with_context(|| format!("reading {}", lib_path.display()))?;
     let bytes = package::fmu_archive(&config, &library)?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        vscpid_output::prepare_output_dir(dir)?;
     }
     vscpid_output::write_bytes(&args.out, &bytes)?;
     let what = match config.controller {

@@ -6,8 +6,11 @@ use anyhow::Result;
 
 use vscpid_paper::theorem1;
 
-use super::common::{self, file_stem, Job, TableRun};
+use vscpid_sim::PreparedScenario;
+
+use super::common::{self, file_stem, TableRun};
 use super::Context;
+use crate::progress;
 use crate::report::{Block, Report};
 use vscpid_output::{self as output, Inputs};
 
@@ -55,21 +58,20 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     let inputs = Inputs::new().with("scenario", args.scenario.display().to_string());
     let folder = output::begin(&out, "run", inputs)?;
 
-    let jobs: Vec<Job> = scenario
+    let prepared = PreparedScenario::new(&scenario)?;
+    let csv_paths: Vec<PathBuf> = scenario
         .controllers
         .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let name = file_stem(&c.name());
-            Job {
-                scenario: scenario.clone(),
-                controller_index: i,
-                csv_path: out.join(format!("{stem}_{name}.csv")),
-                csv: args.csv,
-            }
-        })
+        .map(|c| out.join(format!("{stem}_{}.csv", file_stem(&c.name()))))
         .collect();
-    let runs = common::execute_jobs(&jobs, "running", ctx.quiet)?;
+    let bar = progress::bar(csv_paths.len() as u64, "running", ctx.quiet);
+    let runs = prepared.run_all_with(|p, i| {
+        let run = common::run_controller(p, i, &csv_paths[i], args.csv);
+        bar.inc(1);
+        run
+    });
+    bar.finish_and_clear();
+    let runs = runs.into_iter().collect::<Result<Vec<_>>>()?;
     let rows: Vec<_> = runs
         .iter()
         .map(|r| {

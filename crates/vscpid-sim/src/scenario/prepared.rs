@@ -220,13 +220,54 @@ impl PreparedScenario {
         drive(&mut sim, observers)
     }
 
-    /// Runs every controller (in order) with all metrics.
+    /// Runs every controller with all metrics (in parallel, as [`Self::run_all_with`]) and
+    /// returns their summaries in controller order.
     ///
     /// # Errors
-    /// The first run's error.
+    /// The first run's error (in controller order).
     pub fn run_all(&self) -> Result<Vec<RunSummary>, SimError> {
+        self.run_all_with(|p, i| p.run(i, MetricNeeds::ALL, &mut []))
+            .into_iter()
+            .collect()
+    }
+
+    /// Runs every controller in parallel on the current rayon pool and returns, in controller
+    /// order, what `each(self, index)` returns for each. The scenario is shared read-only by
+    /// the workers (its laws, plants and reference were built once, in [`Self::new`]); `each`
+    /// makes the observers its run needs (a CSV writer, a column recorder) and calls
+    /// [`Self::run`] or [`Self::run_classified`] with them. The results do not depend on the
+    /// number of threads: every run starts from the pristine law and a fresh sensor.
+    ///
+    /// ```
+    /// use vscpid_sim::{builtin, ColumnRecorder, MetricNeeds, PreparedScenario};
+    ///
+    /// let prepared = PreparedScenario::new(&builtin("paper-static")?)?;
+    /// let runs = prepared.run_all_with(|p, i| {
+    ///     let mut columns = ColumnRecorder::default();
+    ///     let run = p.run_classified(i, MetricNeeds::CORE, &mut [&mut columns])?;
+    ///     Ok::<_, vscpid_sim::SimError>((run, columns.columns[0].len()))
+    /// });
+    /// assert_eq!(runs.len(), prepared.controller_count());
+    /// for (i, run) in runs.into_iter().enumerate() {
+    ///     let (run, rows) = run?;
+    ///     // The same as a run on this thread alone (`Debug` text: unread metrics are NaN).
+    ///     let alone = prepared.run_classified(i, MetricNeeds::CORE, &mut [])?;
+    ///     assert_eq!(format!("{run:?}"), format!("{alone:?}"));
+    ///     if !run.outcome.is_failed() {
+    ///         assert_eq!(rows, 20_001); // 2 s at 10 kHz, both ends included
+    ///     }
+    /// }
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn run_all_with<T, F>(&self, each: F) -> Vec<T>
+    where
+        T: Send,
+        F: Fn(&Self, usize) -> T + Sync,
+    {
+        use rayon::prelude::*;
         (0..self.controller_count())
-            .map(|i| self.run(i, MetricNeeds::ALL, &mut []))
+            .into_par_iter()
+            .map(|i| each(self, i))
             .collect()
     }
 
