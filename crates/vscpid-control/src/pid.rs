@@ -164,9 +164,9 @@ impl<T: Real> PidState<T> {
 }
 
 /// The `dt`-dependent factors of the derivative filter and of the back-calculation, for the last
-/// `dt` seen: with a constant sample period they cost no `exp` per update (they were 2/3 of the
-/// update's time, see `docs/performance-history.md`). A pure function of `(config, dt)`, computed with the
-/// same expressions as before, so outputs are bit-for-bit unchanged.
+/// `dt` seen: with a constant sample period they cost no `exp` per update (recomputed each
+/// update they take about 2/3 of a full-featured update's time). A pure function of
+/// `(config, dt)`, so the outputs equal those of a recomputation at every update bit for bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct DtFactors<T> {
     /// The `dt` these are for; 0 (never a valid `dt`) means "not computed yet".

@@ -214,7 +214,7 @@ pub struct PaperModel {
 /// The state-independent factors of [`PaperModel::coefficients`] for one direction, computed
 /// once by [`PaperModel::new`], so that [`Plant::derivatives`] does 2 divisions (one of them
 /// `FL'/M`) and 1 square root per call instead of about 9 and 2 (the derivative is most of a
-/// paper-model simulation's time; see `docs/performance-history.md`).
+/// paper-model simulation's time).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct BranchConstants {
     /// Effective supply pressure of the direction (Pa).
@@ -421,11 +421,10 @@ impl Plant<3> for PaperModel {
     /// `pL = F · (1/A1)` or `F · (-1/A2)`. This is what is computed. The chain from the state
     /// to `x3'` is `F → pL → Δ → √Δ → Kc → x3'`, with a multiplication in place of the division
     /// `F/A` and the division by `Δ` beside the square root instead of after it: a single run is
-    /// bound by this chain's latency, a batch by its plant side, whose divider now does one
-    /// division and one root per call instead of two divisions and a root
-    /// (`docs/performance-history.md`). The result differs from eq. (3) written term by term
-    /// (with [`PaperModel::coefficients`], kept for Theorem 1)
-    /// by rounding only. Both forms round `pL` once, and `Δ = ps − pL` magnifies that error by
+    /// bound by this chain's latency, a batch by its plant side, whose divider does one
+    /// division and one root per call instead of two divisions and a root. The result differs
+    /// from eq. (3) written term by term (with [`PaperModel::coefficients`], kept for
+    /// Theorem 1) by rounding only. Both forms round `pL` once, and `Δ = ps − pL` magnifies that error by
     /// `|pL|/Δ` (up to about 100 at the 1 % floor), so the difference is tested against
     /// `ε · S · (16 + 4 |pL|/Δ)` with `S` the sum of the terms' magnitudes: a few units in the
     /// last place of `S` for most states, about 1e-14 of `S` at the floor.
