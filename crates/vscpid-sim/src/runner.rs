@@ -231,6 +231,67 @@ mod tests {
         }
     }
 
+    /// The least-squares slope of `log err` against `log h`.
+    fn loglog_slope(h: &[f64], err: &[f64]) -> f64 {
+        let x: Vec<f64> = h.iter().map(|v| v.ln()).collect();
+        let y: Vec<f64> = err.iter().map(|v| v.ln()).collect();
+        let n = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+        sxy / sxx
+    }
+
+    #[test]
+    fn the_runners_rk4_converges_at_fourth_order_in_the_substeps() {
+        // The loop of `zoh_rk4_matches_the_exact_discrete_closed_loop` with a sample period as
+        // long as the lag's time constant, so that the substeps' RK4 error stands well above
+        // rounding: against the exact sampled loop `x_k = x_ss + (x_0 - x_ss) q^k`, the largest
+        // error over the samples falls as `(Ts / substeps)^4`.
+        let (tau, ts, kp, r) = (0.01f64, 0.01f64, 1.0f64, 0.02f64);
+        let a = (-ts / tau).exp();
+        let q = a - (1.0 - a) * kp;
+        let xss = kp * r / (1.0 + kp);
+        let mut hs = Vec::new();
+        let mut errs = Vec::new();
+        for substeps in [2usize, 4, 8, 16] {
+            let mut rec = Recorder::default();
+            let config = RunConfig {
+                substeps,
+                ..cfg(1.0 / ts, 0.3, OutputUnit::Metre)
+            };
+            run(
+                &[PlantPhase {
+                    start_s: 0.0,
+                    plant: Lag { tau },
+                }],
+                [0.0, 0.0],
+                &Reference::Constant { position_m: r },
+                &Disturbance::none(),
+                &mut Sensing::Ideal,
+                &mut Proportional(kp),
+                &config,
+                &mut [&mut rec],
+            )
+            .unwrap();
+            assert_eq!(rec.records.len(), 31);
+            let err = rec
+                .records
+                .iter()
+                .map(|s| (s.plant.position_m - (xss - xss * q.powi(s.step as i32))).abs())
+                .fold(0.0, f64::max);
+            hs.push(ts / substeps as f64);
+            errs.push(err);
+        }
+        let order = loglog_slope(&hs, &errs);
+        assert!(
+            (order - 4.0).abs() < 0.3,
+            "observed order {order}, errors {errs:?}"
+        );
+        // Far above rounding at the finest step, so the slope is the method's.
+        assert!(errs[3] > 1e-12, "errors {errs:?}");
+    }
+
     #[test]
     fn samples_land_exactly_on_k_ts() {
         let rate = 3000.0;

@@ -533,18 +533,35 @@ proptest! {
     }
 }
 
-/// The study quoted in docs/scenarios.md (`cargo test --release -- --ignored --nocapture`).
+/// The sample-rate study quoted in docs/scenarios.md (its table is this test's output with
+/// `-- --nocapture`): the PID loop converges as the rate doubles, at first order in `Ts` on
+/// the static test (the zero-order hold); the `sign(s)` laws do not (their limit cycle changes
+/// with `Ts`).
 #[test]
-#[ignore = "slow: reruns the built-ins at 10, 20, 40, 80 kHz"]
-fn default_rate_convergence_study() {
-    for name in builtin_names() {
+fn the_pid_loop_converges_with_the_sample_rate_and_the_sign_laws_do_not() {
+    for name in ["paper-static", "paper-dynamic"] {
         let s = builtin(name).unwrap();
-        for (i, c) in s.controllers.iter().enumerate() {
+        for c in &s.controllers {
             let mut one = s.clone();
             one.controllers = vec![c.clone()];
-            match convergence_study(&one, 3) {
-                Ok(study) => println!("{name} {} (#{i}): {study:?}", c.name()),
-                Err(e) => println!("{name} {} (#{i}): {e}", c.name()),
+            let study = convergence_study(&one, 3).unwrap();
+            let mm: Vec<f64> = study.iter().map(|&(_, d)| d * 1e3).collect();
+            println!("{name}, {}: changes {mm:.4?} mm", c.name());
+            match c {
+                ControllerSpec::Pid(_) => {
+                    assert!(mm.windows(2).all(|w| w[1] < w[0]), "{name} PID {mm:?}");
+                    if name == "paper-static" {
+                        for w in mm.windows(2) {
+                            let order = (w[0] / w[1]).log2();
+                            assert!((0.7..1.3).contains(&order), "order {order}, {mm:?}");
+                        }
+                        assert!(mm[0] < 0.2, "{mm:?}");
+                    }
+                }
+                // The chattering spool's residual grows at the last doubling.
+                ControllerSpec::Vscpid(_) => assert!(mm[2] > mm[1], "{name} VSCPID {mm:?}"),
+                ControllerSpec::Vspid(_) => assert!(mm[2] > 10.0, "{name} VSPID {mm:?}"),
+                _ => {}
             }
         }
     }
