@@ -7,64 +7,31 @@
 
 use std::sync::Arc;
 
-use vscpid_sim::observer::SampleRecord;
+use vscpid_sim::observer::{ColumnUnit, SampleRecord, TABLE_COLUMNS};
 use vscpid_sim::SimError;
 use vscpid_sim::{PreparedScenario, ScenarioSimulation};
 
 use crate::log::CallError;
 use crate::variable::{Causality, Value, VarType, Variability, Variable};
 
-/// The CSV columns of `vscpid run` (`vscpid_sim::CsvWriter`) as loop outputs: name, unit
-/// (`"u"` for the controller's output unit), description; value references 101, 102, ….
-const COLUMNS: &[(&str, &str, &str)] = &[
-    ("time_s", "s", "Sample instant"),
-    ("reference_m", "m", "Reference position x1d"),
-    ("reference_velocity_m_s", "m/s", "Reference velocity"),
-    ("position_m", "m", "True piston position y"),
-    ("velocity_m_s", "m/s", "True piston velocity"),
-    ("acceleration_m_s2", "m/s2", "True piston acceleration"),
-    ("error_m", "m", "Tracking error e1 = y - x1d"),
-    (
-        "control",
-        "u",
-        "Control output u (held until the next sample)",
-    ),
-    ("pd_term", "u", "Linear part of u"),
-    ("integral_term", "u", "Integral part of u (PID)"),
-    ("switching_term", "u", "Variable structure part of u"),
-    ("sliding_surface", "m/s2", "Sliding surface s, eq. (5)"),
-    ("spool_m", "m", "Spool command xv = u * spool_m_per_unit"),
-    ("load_force_n", "N", "Load force FL"),
-    ("load_pressure_pa", "Pa", "Load pressure pL"),
-    ("measured_position_m", "m", "Position the controller saw"),
-    (
-        "measured_velocity_m_s",
-        "m/s",
-        "Velocity the controller saw",
-    ),
-    (
-        "measured_acceleration_m_s2",
-        "m/s2",
-        "Acceleration the controller saw",
-    ),
-    ("p1_pa", "Pa", "Cap-side pressure p1"),
-    ("p2_pa", "Pa", "Rod-side pressure p2"),
-];
-
 /// The value reference of the first loop output (`time_s`).
 pub const FIRST_OUTPUT_VR: u32 = 101;
 
-/// The loop part's outputs (`u` and its terms in `unit`).
+/// The loop part's outputs: the columns of `vscpid run`'s CSV ([`TABLE_COLUMNS`]), value
+/// references 101, 102, …, the controller's output and its terms in `unit`.
 pub(crate) fn io(unit: &'static str) -> Vec<Variable> {
-    COLUMNS
+    TABLE_COLUMNS
         .iter()
         .zip(FIRST_OUTPUT_VR..)
-        .map(|(&(name, u, d), vr)| Variable {
+        .map(|(c, vr)| Variable {
             vr,
-            name: name.into(),
-            description: d.into(),
+            name: c.name.into(),
+            description: c.description.into(),
             ty: VarType::Real {
-                unit: if u == "u" { unit } else { u },
+                unit: match c.unit {
+                    ColumnUnit::Si(u) => u,
+                    ColumnUnit::ControllerOutput => unit,
+                },
             },
             causality: Causality::Output,
             variability: Variability::Discrete,
@@ -74,32 +41,12 @@ pub(crate) fn io(unit: &'static str) -> Vec<Variable> {
         .collect()
 }
 
-/// The value of column `index` of `r` (the order of `COLUMNS`).
+/// The value of column `index` of `r` (the order of [`TABLE_COLUMNS`]; `NaN` pressures for a
+/// plant without chambers).
 fn column(r: &SampleRecord, index: usize) -> Option<f64> {
-    let c = &r.control;
-    Some(match index {
-        0 => r.time_s,
-        1 => r.reference.position_m,
-        2 => r.reference.velocity_m_s,
-        3 => r.plant.position_m,
-        4 => r.plant.velocity_m_s,
-        5 => r.plant.acceleration_m_s2,
-        6 => r.error_m(),
-        7 => c.u,
-        8 => c.pd_term,
-        9 => c.integral_term,
-        10 => c.switching_term,
-        11 => c.s,
-        12 => r.spool_command_m,
-        13 => r.load_force_n,
-        14 => r.plant.load_pressure_pa,
-        15 => r.measured.position_m,
-        16 => r.measured.velocity_m_s,
-        17 => r.measured.acceleration_m_s2,
-        18 => r.plant.cap_pressure_pa.unwrap_or(f64::NAN),
-        19 => r.plant.rod_pressure_pa.unwrap_or(f64::NAN),
-        _ => return None,
-    })
+    let values = r.values();
+    let pressures = r.pressures().unwrap_or([f64::NAN; 2]);
+    values.iter().chain(&pressures).nth(index).copied()
 }
 
 /// A running loop: the stepper and the record of the last sample taken.

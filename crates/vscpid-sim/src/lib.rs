@@ -55,7 +55,10 @@ pub use continuous::{run_continuous, ContinuousConfig};
 pub use disturbance::Disturbance;
 pub use error::{ScenarioError, SimError};
 pub use metrics::{MetricNeeds, Metrics, MetricsConfig};
-pub use observer::{ColumnRecorder, CsvWriter, MetricsObserver, Observer, Recorder, SampleRecord};
+pub use observer::{
+    Column, ColumnRecorder, ColumnUnit, CsvWriter, MetricsObserver, Observer, Recorder,
+    SampleRecord,
+};
 pub use outcome::{run_classified, ClassifiedRun, FailureReason, RunOutcome};
 pub use reference::{Reference, ReferenceSample};
 pub use run_config::{PlantPhase, RunConfig, RunStats};

@@ -35,32 +35,94 @@ pub struct SampleRecord {
     pub load_force_n: f64,
 }
 
+/// The unit of a column of a run's table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColumnUnit {
+    /// An SI unit, as the FMUs' unit definitions name it (`m`, `m/s`, `m/s2`, `N`, `Pa`, `s`).
+    Si(&'static str),
+    /// The controller's output unit (`[sample] output_unit`: m or mm of spool).
+    ControllerOutput,
+}
+
+/// One column of a run's table: its name, its unit and what it holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Column {
+    /// The column's name (the CSV header).
+    pub name: &'static str,
+    /// Its unit.
+    pub unit: ColumnUnit,
+    /// What it holds.
+    pub description: &'static str,
+}
+
+const fn col(name: &'static str, unit: &'static str, description: &'static str) -> Column {
+    Column {
+        name,
+        unit: ColumnUnit::Si(unit),
+        description,
+    }
+}
+
+const fn col_u(name: &'static str, description: &'static str) -> Column {
+    Column {
+        name,
+        unit: ColumnUnit::ControllerOutput,
+        description,
+    }
+}
+
+/// Every column of a run's table, in order: the [`COLUMNS`] of every run, then the chamber
+/// pressures ([`SampleRecord::PRESSURE_COLUMNS`]) of a plant that reports them. The values are
+/// [`SampleRecord::values`] and [`SampleRecord::pressures`], in the same order.
+pub const TABLE_COLUMNS: [Column; 20] = [
+    col("time_s", "s", "Sample instant"),
+    col("reference_m", "m", "Reference position x1d"),
+    col("reference_velocity_m_s", "m/s", "Reference velocity"),
+    col("position_m", "m", "True piston position y"),
+    col("velocity_m_s", "m/s", "True piston velocity"),
+    col("acceleration_m_s2", "m/s2", "True piston acceleration"),
+    col("error_m", "m", "Tracking error e1 = y - x1d"),
+    col_u("control", "Control output u (held until the next sample)"),
+    col_u("pd_term", "Linear part of u"),
+    col_u("integral_term", "Integral part of u (PID)"),
+    col_u("switching_term", "Variable structure part of u"),
+    col("sliding_surface", "m/s2", "Sliding surface s, eq. (5)"),
+    col("spool_m", "m", "Spool command xv = u * spool_m_per_unit"),
+    col("load_force_n", "N", "Load force FL"),
+    col("load_pressure_pa", "Pa", "Load pressure pL"),
+    col("measured_position_m", "m", "Position the controller saw"),
+    col(
+        "measured_velocity_m_s",
+        "m/s",
+        "Velocity the controller saw",
+    ),
+    col(
+        "measured_acceleration_m_s2",
+        "m/s2",
+        "Acceleration the controller saw",
+    ),
+    col("p1_pa", "Pa", "Cap-side pressure p1"),
+    col("p2_pa", "Pa", "Rod-side pressure p2"),
+];
+
+/// The names of the first `N` of [`TABLE_COLUMNS`].
+const fn names<const N: usize>() -> [&'static str; N] {
+    let mut out = [""; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = TABLE_COLUMNS[i].name;
+        i += 1;
+    }
+    out
+}
+
 /// The columns of a run's table ([`CsvWriter`]'s header, [`ColumnRecorder`]'s names), in
 /// order, without the chamber pressures ([`SampleRecord::PRESSURE_COLUMNS`]).
-pub const COLUMNS: [&str; 18] = [
-    "time_s",
-    "reference_m",
-    "reference_velocity_m_s",
-    "position_m",
-    "velocity_m_s",
-    "acceleration_m_s2",
-    "error_m",
-    "control",
-    "pd_term",
-    "integral_term",
-    "switching_term",
-    "sliding_surface",
-    "spool_m",
-    "load_force_n",
-    "load_pressure_pa",
-    "measured_position_m",
-    "measured_velocity_m_s",
-    "measured_acceleration_m_s2",
-];
+pub const COLUMNS: [&str; 18] = names::<18>();
 
 impl SampleRecord {
     /// The chamber-pressure columns, after [`COLUMNS`] for a plant that reports them.
-    pub const PRESSURE_COLUMNS: [&str; 2] = ["p1_pa", "p2_pa"];
+    pub const PRESSURE_COLUMNS: [&str; 2] = [TABLE_COLUMNS[18].name, TABLE_COLUMNS[19].name];
 
     /// The tracking error `e1 = y - x1d` (m), from the true position.
     pub fn error_m(&self) -> f64 {
