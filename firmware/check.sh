@@ -35,15 +35,15 @@ grep -qx done "$out" || { echo "the target did not finish"; exit 1; }
 
 echo "== footprint"
 arm-none-eabi-size -A "$elf" | grep -E "^(section|\.vector_table|\.text|\.rodata|\.data|\.bss)"
-# The laws are generic and inlined: their code is the two `Law<T>::update` bodies (PID, VSPID and
-# VSCPID, f32 and f64) plus the control crate's and libm's functions they call.
+# The laws are generic and inlined: their code is the two `Law<T>::update` bodies of the control
+# crate (f32 and f64) plus the control crate's and libm's functions they call.
 echo "control code (arm-none-eabi-nm, bytes):"
 total=0
 while read -r _ size _ name; do
     printf "  %6d  %s\n" "$((16#$size))" "$name"
     total=$((total + 16#$size))
 done < <(arm-none-eabi-nm --print-size --size-sort -C "$elf" \
-    | grep -E " t (<vscpid_firmware::Law<T> as vscpid_control::ControlLaw<T>>::update|vscpid_control::|<vscpid_control::|libm::math::(tanhf|expf|expm1f)::)")
+    | grep -E " t (vscpid_control::|<vscpid_control::|libm::math::(tanhf|expf|expm1f)::)")
 echo "  total: $total bytes of flash"
 grep "^state_bytes" "$out"
 

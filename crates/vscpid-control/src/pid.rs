@@ -42,6 +42,18 @@ pub struct PidGains<T> {
     pub kd: T,
 }
 
+impl<T: Real> PidGains<T> {
+    /// The paper's PID gains, eq. (24): `Kp = 1000`, `Kd = 80`, and `Ki = 0` (the paper gives
+    /// none).
+    pub fn paper() -> Self {
+        Self {
+            kp: T::from_f64(1000.0),
+            ki: T::ZERO,
+            kd: T::from_f64(80.0),
+        }
+    }
+}
+
 /// How the PID obtains `e1'`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DerivativeMode<T> {

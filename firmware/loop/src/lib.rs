@@ -30,7 +30,7 @@
 use core::fmt;
 use vscpid_control::{
     AbgConfig, AbgFilter, AntiWindup, ConfigError, ControlLaw, ControlOutput, DerivativeMode,
-    Fault, OutputLimits, Pid, PidConfig, PidGains, Real, Switching, TrackingSignals, VsGains,
+    Fault, Law, OutputLimits, Pid, PidConfig, PidGains, Real, Switching, TrackingSignals, VsGains,
     Vscpid, VscpidConfig, Vspid, VspidConfig,
 };
 use vscpid_ode::{integrate_rk4, OdeSystem};
@@ -76,11 +76,11 @@ pub fn sample_period_s() -> f64 {
 /// The three laws of the paper's comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LawKind {
-    /// The PID baseline, eq. (24) gains (`Kp = 1000`, `Ki = 0`, `Kd = 80`).
+    /// The PID baseline with the eq. (24) gains.
     Pid,
     /// Jafarov's VSPID, eq. (26), with the eq. (24)–(25) gains.
     Vspid,
-    /// The paper's VSCPID, eq. (8): `Kp = 1000`, `Kd = 80`, `λ1 = 200`, `λ2 = 1`, `h = 2`.
+    /// The paper's VSCPID, eq. (8), with the eq. (24)–(25) gains.
     Vscpid,
 }
 
@@ -103,79 +103,34 @@ impl LawKind {
     }
 }
 
-/// One of the three laws, in precision `T`.
-#[derive(Clone, Copy, Debug)]
-pub enum Law<T> {
-    /// PID.
-    Pid(Pid<T>),
-    /// VSPID.
-    Vspid(Vspid<T>),
-    /// VSCPID.
-    Vscpid(Vscpid<T>),
-}
-
-impl<T: Real> Law<T> {
-    /// The law with the `paper-dynamic` scenario's gains.
-    ///
-    /// # Errors
-    /// A [`ConfigError`] if a gain is rejected (never for the constants here).
-    pub fn paper(kind: LawKind) -> Result<Self, ConfigError> {
-        let r = T::from_f64;
-        let limits = OutputLimits::try_new(r(-OUTPUT_LIMIT_UNITS), r(OUTPUT_LIMIT_UNITS))?;
-        Ok(match kind {
-            LawKind::Pid => Self::Pid(Pid::new(PidConfig::try_new(
-                PidGains {
-                    kp: r(1000.0),
-                    ki: r(0.0),
-                    kd: r(80.0),
-                },
-                DerivativeMode::MeasuredRate,
-                limits,
-                AntiWindup::Conditional,
-            )?)),
-            LawKind::Vspid => Self::Vspid(Vspid::new(VspidConfig::try_new(
-                VsGains {
-                    kp: r(1000.0),
-                    kd: r(80.0),
-                    lambda1: r(200.0),
-                    lambda2: r(1.0),
-                    h: r(2.0),
-                },
-                Switching::Sign,
-                limits,
-            )?)),
-            LawKind::Vscpid => Self::Vscpid(Vscpid::new(VscpidConfig::try_new(
-                VsGains {
-                    kp: r(1000.0),
-                    kd: r(80.0),
-                    lambda1: r(200.0),
-                    lambda2: r(1.0),
-                    h: r(2.0),
-                },
-                Switching::Sign,
-                limits,
-            )?)),
-        })
-    }
-}
-
-impl<T: Real> ControlLaw<T> for Law<T> {
-    #[inline]
-    fn update(&mut self, signals: &TrackingSignals<T>, dt: T) -> ControlOutput<T> {
-        match self {
-            Self::Pid(l) => l.update(signals, dt),
-            Self::Vspid(l) => l.update(signals, dt),
-            Self::Vscpid(l) => l.update(signals, dt),
-        }
-    }
-
-    fn reset(&mut self) {
-        match self {
-            Self::Pid(l) => l.reset(),
-            Self::Vspid(l) => l.reset(),
-            Self::Vscpid(l) => l.reset(),
-        }
-    }
+/// The law `kind` in precision `T`, configured as the `paper-dynamic` scenario configures it:
+/// the paper's gains ([`PidGains::paper`], eq. (24); [`VsGains::paper`], eq. (24)–(25)), the
+/// measured velocity as the PID's derivative, `sign(s)` switching, and
+/// [`OUTPUT_LIMIT_UNITS`].
+///
+/// # Errors
+/// A [`ConfigError`] if a gain is rejected (never for the paper's).
+pub fn paper_law<T: Real>(kind: LawKind) -> Result<Law<T>, ConfigError> {
+    let r = T::from_f64;
+    let limits = OutputLimits::try_new(r(-OUTPUT_LIMIT_UNITS), r(OUTPUT_LIMIT_UNITS))?;
+    Ok(match kind {
+        LawKind::Pid => Law::Pid(Pid::new(PidConfig::try_new(
+            PidGains::paper(),
+            DerivativeMode::MeasuredRate,
+            limits,
+            AntiWindup::Conditional,
+        )?)),
+        LawKind::Vspid => Law::Vspid(Vspid::new(VspidConfig::try_new(
+            VsGains::paper(),
+            Switching::Sign,
+            limits,
+        )?)),
+        LawKind::Vscpid => Law::Vscpid(Vscpid::new(VscpidConfig::try_new(
+            VsGains::paper(),
+            Switching::Sign,
+            limits,
+        )?)),
+    })
 }
 
 /// The plant model of eq. (23).
@@ -363,7 +318,7 @@ where
     let dt = T::from_f64(ts);
     let mut estimator =
         AbgFilter::new(AbgConfig::try_new(T::from_f64(ESTIMATOR_BANDWIDTH_HZ), dt)?);
-    let mut law = Law::<T>::paper(kind)?;
+    let mut law = paper_law::<T>(kind)?;
     let mut x = plant.rest_state(0.0, 0.0);
     let mut summary = Summary {
         law: kind,

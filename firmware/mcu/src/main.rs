@@ -21,7 +21,7 @@ use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 use vscpid_control::{AbgConfig, AbgFilter, ControlLaw, Real, TrackingSignals};
-use vscpid_firmware::{run, Law, LawKind, Summary, SAMPLES};
+use vscpid_firmware::{paper_law, run, LawKind, Summary, SAMPLES};
 
 /// Samples of the closed-loop runs (the full 2 s unless `VSCPID_FW_SAMPLES` is set at build time).
 const RUN_SAMPLES: usize = match option_env!("VSCPID_FW_SAMPLES") {
@@ -93,7 +93,7 @@ fn ticks(mut f: impl FnMut()) -> u32 {
 }
 
 fn cost_of<T: Real>(kind: LawKind, signals: &[TrackingSignals<T>], baseline: u32) -> u32 {
-    let mut law = match Law::<T>::paper(kind) {
+    let mut law = match paper_law::<T>(kind) {
         Ok(l) => l,
         Err(_) => fail("law configuration"),
     };

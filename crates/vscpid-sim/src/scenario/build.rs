@@ -3,9 +3,9 @@
 //! friction-change schedule, the run configuration and the metric settings.
 
 use vscpid_control::{
-    AntiWindup, ConfigError, ControlLaw, ControlOutput, DerivativeMode, NominalModel, OutputLimits,
-    Pid, PidConfig, PidGains, Smc, SmcConfig, SmcGains, Switching, TrackingSignals, Vscpid,
-    VscpidConfig, Vspid, VspidConfig,
+    AntiWindup, ConfigError, ControlLaw, DerivativeMode, Law, NominalModel, OutputLimits, Pid,
+    PidConfig, PidGains, Smc, SmcConfig, SmcGains, Switching, Vscpid, VscpidConfig, Vspid,
+    VspidConfig,
 };
 use vscpid_plant::{PaperModel, PaperParams, ParameterScaling, TwoChamberModel, TwoChamberParams};
 
@@ -78,40 +78,9 @@ fn controller_error(index: usize, spec: &ControllerSpec, e: ConfigError) -> Scen
 /// A built, ready-to-run controller behind a box.
 pub type BoxedLaw = Box<dyn ControlLaw<f64> + Send>;
 
-/// A controller built from a `[[controllers]]` entry: one of the control crate's laws, by value
-/// (cloning a freshly built law gives a law in its initial state).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum ScenarioLaw {
-    /// `kind = "pid"`.
-    Pid(Pid<f64>),
-    /// `kind = "vspid"`, eq. (26).
-    Vspid(Vspid<f64>),
-    /// `kind = "vscpid"`, eq. (8).
-    Vscpid(Vscpid<f64>),
-    /// `kind = "smc"`, eq. (7).
-    Smc(Smc<f64>),
-}
-
-impl ControlLaw<f64> for ScenarioLaw {
-    fn update(&mut self, signals: &TrackingSignals<f64>, dt: f64) -> ControlOutput<f64> {
-        match self {
-            Self::Pid(l) => l.update(signals, dt),
-            Self::Vspid(l) => l.update(signals, dt),
-            Self::Vscpid(l) => l.update(signals, dt),
-            Self::Smc(l) => l.update(signals, dt),
-        }
-    }
-
-    fn reset(&mut self) {
-        match self {
-            Self::Pid(l) => l.reset(),
-            Self::Vspid(l) => l.reset(),
-            Self::Vscpid(l) => l.reset(),
-            Self::Smc(l) => l.reset(),
-        }
-    }
-}
+/// A controller built from a `[[controllers]]` entry: the control crate's [`Law`] in `f64`,
+/// by value (cloning a freshly built law gives a law in its initial state).
+pub type ScenarioLaw = Law<f64>;
 
 /// The true plant of a scenario with its schedule (a new phase at each friction change of the
 /// two-chamber model), scaled by `[uncertainty]`.
