@@ -3,18 +3,9 @@
 
 use std::fs;
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn vscpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vscpid"))
-        .args(args)
-        .output()
-        .expect("the vscpid binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::{run as vscpid, text};
 
 fn example(name: &str) -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -5,9 +5,8 @@ use std::fs;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::text;
 
 /// The built-in `paper-static` scenario with `duration_s = 40` (about two seconds of work),
 /// written to `dir/long.toml`: long enough that two runs started together overlap.

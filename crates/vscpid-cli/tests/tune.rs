@@ -2,18 +2,9 @@
 //! that write nothing.
 
 use std::fs;
-use std::process::{Command, Output};
 
-fn vscpid(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_vscpid"))
-        .args(args)
-        .output()
-        .expect("the vscpid binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
+mod common;
+use common::{run as vscpid, text};
 
 #[test]
 fn tune_writes_the_tuned_scenario_history_and_report() {

@@ -36,6 +36,31 @@ pub struct FitParameter {
 }
 
 impl FitParameter {
+    /// The parameter `key` started at `start` within `[lower, upper]`, on a logarithmic
+    /// coordinate when `lower > 0`; its unit from the key's name ([`unit_of_key`]).
+    ///
+    /// # Errors
+    /// What is wrong with the values, for the caller to report under the key: bounds that are
+    /// not finite with `0 <= lower < upper`, or a start outside them.
+    pub fn try_new(key: &str, start: f64, lower: f64, upper: f64) -> Result<Self, String> {
+        if !(lower.is_finite() && upper.is_finite() && lower >= 0.0 && lower < upper) {
+            return Err(format!("bounds {lower}:{upper}: finite with 0 <= LO < HI"));
+        }
+        if !(lower..=upper).contains(&start) {
+            return Err(format!(
+                "the start {start} lies outside the bounds {lower}:{upper}"
+            ));
+        }
+        Ok(Self {
+            key: key.to_string(),
+            unit: unit_of_key(key),
+            start,
+            lower,
+            upper,
+            log_scale: lower > 0.0,
+        })
+    }
+
     /// The bounded coordinate of `p`.
     fn coordinate(&self, p: f64) -> f64 {
         if self.log_scale {
@@ -258,26 +283,10 @@ impl ParameterSpace {
                 .get(key)
                 .copied()
                 .unwrap_or_else(|| default_bounds(key, start));
-            if !(lower.is_finite() && upper.is_finite() && lower >= 0.0 && lower < upper) {
-                return Err(IdentifyError::key(
-                    key,
-                    format!("bounds {lower}:{upper}: finite with 0 <= LO < HI"),
-                ));
-            }
-            if !(lower..=upper).contains(&start) {
-                return Err(IdentifyError::key(
-                    key,
-                    format!("the start {start} lies outside the bounds {lower}:{upper}"),
-                ));
-            }
-            params.push(FitParameter {
-                key: key.to_string(),
-                unit: unit_of_key(key),
-                start,
-                lower,
-                upper,
-                log_scale: lower > 0.0,
-            });
+            params.push(
+                FitParameter::try_new(key, start, lower, upper)
+                    .map_err(|m| IdentifyError::key(key, m))?,
+            );
         }
         for given in bounds.keys().chain(starts.keys()) {
             if !params.iter().any(|p| &p.key == given) {

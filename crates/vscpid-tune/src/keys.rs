@@ -11,7 +11,7 @@
 //! `[0, 4·K_ref/ω_c]`, widened to ten times the start; other keys to `[start/10, 10·start]`.
 
 use std::collections::BTreeMap;
-use vscpid_identify::params::{unit_of_key, FitParameter};
+use vscpid_identify::params::FitParameter;
 pub use vscpid_identify::scales::PlantScales;
 use vscpid_sim::scenario::{ControllerSpec, Scenario};
 
@@ -135,26 +135,10 @@ impl TunedKeys {
                     (_, false) => (0.0, 1.0),
                 },
             };
-            if !(lower.is_finite() && upper.is_finite() && lower >= 0.0 && lower < upper) {
-                return Err(TuneError::key(
-                    key,
-                    format!("bounds {lower}:{upper}: finite with 0 <= LO < HI"),
-                ));
-            }
-            if !(lower..=upper).contains(&start) {
-                return Err(TuneError::key(
-                    key,
-                    format!("the start {start} lies outside the bounds {lower}:{upper}"),
-                ));
-            }
-            params.push(FitParameter {
-                key: key.to_string(),
-                unit: unit_of_key(key),
-                start,
-                lower,
-                upper,
-                log_scale: lower > 0.0,
-            });
+            params.push(
+                FitParameter::try_new(key, start, lower, upper)
+                    .map_err(|m| TuneError::key(key, m))?,
+            );
         }
         for given in bounds.keys() {
             if !params.iter().any(|p| &p.key == given) {

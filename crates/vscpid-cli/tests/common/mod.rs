@@ -1,13 +1,13 @@
-//! Helpers shared by the CLI tests that drive the built binary (`hostile_files.rs`,
-//! `hostile_inputs.rs`, `corpus.rs`): a bounded run that fails on a panic or a hang, error and
-//! temporary-file assertions, and the scenario files the tests start from.
+//! Helpers shared by the CLI tests that drive the built binary: a run to completion and a
+//! bounded run that fails on a panic or a hang, error and temporary-file assertions, and the
+//! scenario files the tests start from.
 // Each test crate uses a subset of these helpers.
 #![allow(dead_code)]
 
 use std::fs;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 /// What a bounded run of the binary produced.
@@ -69,6 +69,16 @@ pub fn bounded(mut cmd: Command, secs: u64, pipe_stdout: bool) -> Out {
         "{cmd:?} panicked: {out:?}"
     );
     out
+}
+
+/// Runs the binary with `args` to completion and returns what it produced.
+pub fn run(args: &[&str]) -> Output {
+    vscpid_cmd(args).output().expect("the vscpid binary runs")
+}
+
+/// Bytes as text (invalid UTF-8 replaced).
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
 }
 
 pub fn vscpid_cmd(args: &[&str]) -> Command {
