@@ -5,7 +5,6 @@ use std::path::PathBuf;
 
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use vscpid_sim::scenario::{ControllerSpec, Scenario};
 use vscpid_study::sim::MetricKind;
 use vscpid_tune::constraints::NAMES;
 use vscpid_tune::plants::IdentifiedParameter;
@@ -18,17 +17,6 @@ use crate::scenario::PyScenario;
 
 fn tune_error(e: TuneError) -> PyErr {
     value_error(e)
-}
-
-fn theorem1(s: &Scenario, index: usize) -> Result<[f64; 3], String> {
-    let mut one = s.clone();
-    one.controllers = vec![s.controllers[index].clone()];
-    if !matches!(one.controllers[0], ControllerSpec::Vscpid(_)) {
-        return Err("Theorem 1 applies to VSCPID".into());
-    }
-    vscpid_paper::theorem1(&one)
-        .map(|t| t.worst_relative_margins())
-        .map_err(|e| e.to_string())
 }
 
 fn evaluation<'py>(py: Python<'py>, e: &Evaluation) -> PyResult<Bound<'py, PyDict>> {
@@ -182,7 +170,17 @@ pub fn tune_controller<'py>(
         .build()
         .map_err(runtime_error)?;
     let r = py
-        .detach(|| pool.install(|| tune(&base, &spread, &options, Some(&theorem1), &|_| {})))
+        .detach(|| {
+            pool.install(|| {
+                tune(
+                    &base,
+                    &spread,
+                    &options,
+                    Some(&vscpid_paper::theorem1_margins),
+                    &|_| {},
+                )
+            })
+        })
         .map_err(tune_error)?;
     let d = PyDict::new(py);
     d.set_item("controller", &r.keys.controller_name)?;

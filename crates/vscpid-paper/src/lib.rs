@@ -37,5 +37,5 @@ pub mod verdict;
 
 pub use error::PaperError;
 pub use reproduce::{reproduce, reproduce_with, Reproduction};
-pub use theorem1::{theorem1, Theorem1};
+pub use theorem1::{theorem1, theorem1_margins, Theorem1};
 pub use verdict::{ClaimOutcome, Law, Verdict};

@@ -100,6 +100,27 @@ impl Theorem1 {
     }
 }
 
+/// The worst relative margins of Theorem 1's three conditions for controller `index` of
+/// `scenario` alone ([`Theorem1::worst_relative_margins`]): the check the tuner applies to a
+/// VSCPID candidate (`vscpid_tune::Theorem1Fn`).
+///
+/// # Errors
+/// The reason as text: no controller `index`, not a VSCPID, or [`theorem1`]'s error.
+pub fn theorem1_margins(scenario: &Scenario, index: usize) -> Result<[f64; 3], String> {
+    let controller = scenario
+        .controllers
+        .get(index)
+        .ok_or_else(|| format!("no controller #{index}"))?;
+    if !matches!(controller, ControllerSpec::Vscpid(_)) {
+        return Err("Theorem 1 applies to VSCPID".into());
+    }
+    let mut one = scenario.clone();
+    one.controllers = vec![controller.clone()];
+    theorem1(&one)
+        .map(|t| t.worst_relative_margins())
+        .map_err(|e| e.to_string())
+}
+
 /// Evaluates Theorem 1 for the first VSCPID controller of `scenario`.
 pub fn theorem1(scenario: &Scenario) -> Result<Theorem1, PaperError> {
     let (controller, spec) = scenario

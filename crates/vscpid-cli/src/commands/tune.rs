@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context as _, Result};
 use vscpid_output::{self as output, Inputs};
 use vscpid_sim::observer::Recorder;
-use vscpid_sim::scenario::{ControllerSpec, Scenario};
+use vscpid_sim::scenario::Scenario;
 use vscpid_study::sim::MetricKind;
 use vscpid_tune::constraints::NAMES;
 use vscpid_tune::{
@@ -139,17 +139,6 @@ fn load(path: &Path, fit_csv: Option<&Path>) -> Result<(Scenario, PlantSpread)> 
     }
 }
 
-fn theorem1(s: &Scenario, index: usize) -> std::result::Result<[f64; 3], String> {
-    let mut one = s.clone();
-    one.controllers = vec![s.controllers[index].clone()];
-    if !matches!(one.controllers[0], ControllerSpec::Vscpid(_)) {
-        return Err("Theorem 1 applies to VSCPID".into());
-    }
-    vscpid_paper::theorem1(&one)
-        .map(|t| t.worst_relative_margins())
-        .map_err(|e| e.to_string())
-}
-
 fn options(args: &Args) -> Result<TuneOptions> {
     let mut bounds = BTreeMap::new();
     for entry in &args.bounds {
@@ -236,7 +225,15 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         }
     };
     // Everything is checked, and the search done, before the folder is created.
-    let result = pool.install(|| tune(&scenario, &spread, &options, Some(&theorem1), &progress))?;
+    let result = pool.install(|| {
+        tune(
+            &scenario,
+            &spread,
+            &options,
+            Some(&vscpid_paper::theorem1_margins),
+            &progress,
+        )
+    })?;
     let mut inputs = Inputs::new().with("scenario", args.scenario.display().to_string());
     if let Some(f) = &args.fit_csv {
         inputs = inputs.with("fit_csv", f.display().to_string());
