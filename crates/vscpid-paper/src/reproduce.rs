@@ -19,10 +19,12 @@
 //! assert!(r.theorem1[0].is_ok());
 //! ```
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
-use vscpid_sim::outcome::{run_classified, ClassifiedRun, RunOutcome};
+use vscpid_sim::outcome::{ClassifiedRun, RunOutcome};
 use vscpid_sim::scenario::PlantModelKind;
-use vscpid_sim::{MetricNeeds, Observer, RunSummary, Scenario};
+use vscpid_sim::{MetricNeeds, Observer, PreparedScenario, RunSummary, Scenario};
 
 use crate::claims::all_claims;
 use crate::theorem1::{theorem1, Theorem1};
@@ -122,6 +124,9 @@ pub struct PlannedRun {
     pub key: RunKey,
     /// Its scenario (the built-in with the plant model chosen).
     pub scenario: Scenario,
+    /// The scenario prepared once (its laws, plants and reference built), shared read-only by
+    /// the runs of its three laws.
+    pub prepared: Arc<PreparedScenario>,
     /// The controller of `key.law` in `scenario.controllers`.
     pub controller_index: usize,
 }
@@ -132,20 +137,16 @@ impl PlannedRun {
     /// # Errors
     /// [`PaperError::Sim`] when it cannot be run at all (a failed run is an outcome).
     pub fn run(&self, observers: &mut [&mut dyn Observer]) -> Result<ClassifiedRun, PaperError> {
-        run_classified(
-            &self.scenario,
-            self.controller_index,
-            MetricNeeds::ALL,
-            observers,
-        )
-        .map_err(|source| PaperError::Sim {
-            context: format!(
-                "scenario `{}`, controller {}",
-                self.scenario.name,
-                self.key.law.label()
-            ),
-            source,
-        })
+        self.prepared
+            .run_classified(self.controller_index, MetricNeeds::ALL, observers)
+            .map_err(|source| PaperError::Sim {
+                context: format!(
+                    "scenario `{}`, controller {}",
+                    self.scenario.name,
+                    self.key.law.label()
+                ),
+                source,
+            })
     }
 }
 
@@ -196,7 +197,8 @@ pub fn scenarios(opts: &Options) -> Result<Vec<Vec<Scenario>>, PaperError> {
 /// reading of `crate::claim_map`), in [`plan`] order.
 ///
 /// # Errors
-/// [`PaperError::MissingLaw`] if a scenario lacks a law; [`PaperError::Invalid`] for a grid
+/// [`PaperError::Sim`] for a scenario that does not validate, [`PaperError::MissingLaw`] if a
+/// scenario lacks a law; [`PaperError::Invalid`] for a grid
 /// that is not 2 × 2.
 pub fn plan_for(grid: &[Vec<Scenario>]) -> Result<Vec<PlannedRun>, PaperError> {
     if grid.len() != EXPERIMENTS.len() || grid.iter().any(|r| r.len() != MODELS.len()) {
@@ -209,6 +211,11 @@ pub fn plan_for(grid: &[Vec<Scenario>]) -> Result<Vec<PlannedRun>, PaperError> {
     let mut runs = Vec::with_capacity(12);
     for (ei, row) in grid.iter().enumerate() {
         for (mi, s) in row.iter().enumerate() {
+            let prepared =
+                Arc::new(PreparedScenario::new(s).map_err(|source| PaperError::Sim {
+                    context: format!("scenario `{}`", s.name),
+                    source,
+                })?);
             for law in Law::ALL {
                 let controller_index = s
                     .controllers
@@ -225,6 +232,7 @@ pub fn plan_for(grid: &[Vec<Scenario>]) -> Result<Vec<PlannedRun>, PaperError> {
                         law,
                     },
                     scenario: s.clone(),
+                    prepared: Arc::clone(&prepared),
                     controller_index,
                 });
             }
