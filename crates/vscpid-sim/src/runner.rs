@@ -193,6 +193,26 @@ mod tests {
         }
     }
 
+    /// The [`Lag`] from rest under `u = gain (r - y)`, every sample recorded.
+    fn lag_loop(tau: f64, gain: f64, r: f64, config: &RunConfig) -> Recorder {
+        let mut rec = Recorder::default();
+        run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Lag { tau },
+            }],
+            [0.0, 0.0],
+            &Reference::Constant { position_m: r },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(gain),
+            config,
+            &mut [&mut rec],
+        )
+        .unwrap();
+        rec
+    }
+
     #[test]
     fn zoh_rk4_matches_the_exact_discrete_closed_loop() {
         // Exact ZOH discretisation: x_{k+1} = a x_k + (1-a) u_k, a = exp(-Ts/τ), u_k = kp (r - x_k),
@@ -202,21 +222,7 @@ mod tests {
         let q = a - (1.0 - a) * kp;
         let xss = kp * r / (1.0 + kp);
         for (unit, gain) in [(OutputUnit::Metre, kp), (OutputUnit::Millimetre, kp * 1e3)] {
-            let mut rec = Recorder::default();
-            run(
-                &[PlantPhase {
-                    start_s: 0.0,
-                    plant: Lag { tau },
-                }],
-                [0.0, 0.0],
-                &Reference::Constant { position_m: r },
-                &Disturbance::none(),
-                &mut Sensing::Ideal,
-                &mut Proportional(gain),
-                &cfg(1.0 / ts, 0.5, unit),
-                &mut [&mut rec],
-            )
-            .unwrap();
+            let rec = lag_loop(tau, gain, r, &cfg(1.0 / ts, 0.5, unit));
             assert_eq!(rec.records.len(), 501);
             for s in &rec.records {
                 let exact = xss + (0.0 - xss) * q.powi(s.step as i32);
@@ -255,25 +261,11 @@ mod tests {
         let mut hs = Vec::new();
         let mut errs = Vec::new();
         for substeps in [2usize, 4, 8, 16] {
-            let mut rec = Recorder::default();
             let config = RunConfig {
                 substeps,
                 ..cfg(1.0 / ts, 0.3, OutputUnit::Metre)
             };
-            run(
-                &[PlantPhase {
-                    start_s: 0.0,
-                    plant: Lag { tau },
-                }],
-                [0.0, 0.0],
-                &Reference::Constant { position_m: r },
-                &Disturbance::none(),
-                &mut Sensing::Ideal,
-                &mut Proportional(kp),
-                &config,
-                &mut [&mut rec],
-            )
-            .unwrap();
+            let rec = lag_loop(tau, kp, r, &config);
             assert_eq!(rec.records.len(), 31);
             let err = rec
                 .records
