@@ -103,11 +103,7 @@ pub fn fault_value(f: Fault) -> i32 {
 
 /// `"mm"` or `"m"`: the unit of `u` for the scenario's `[controller] output_unit`.
 pub fn output_unit_name(p: &Params) -> &'static str {
-    if p.scenario.controller.output_unit.spool_m_per_unit() == 1.0 {
-        "m"
-    } else {
-        "mm"
-    }
+    p.scenario.controller.output_unit.symbol()
 }
 
 fn input(vr: u32, name: &str, unit: &'static str, description: &str) -> Variable {
