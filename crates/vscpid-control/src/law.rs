@@ -15,7 +15,15 @@ use crate::{ControlLaw, ControlOutput, Pid, Real, Smc, TrackingSignals, Vscpid, 
 /// let config = VscpidConfig::try_new(VsGains::paper(), Switching::Sign, limits)?;
 /// let mut law = Law::Vscpid(Vscpid::new(config));
 /// let mut alone = Vscpid::new(config);
-/// let s = TrackingSignals { position: 1e-3, ..TrackingSignals::default() };
+/// let s = TrackingSignals {
+///     reference_position: 0.0,
+///     reference_velocity: 0.0,
+///     reference_acceleration: 0.0,
+///     reference_jerk: 0.0,
+///     position: 1e-3,
+///     velocity: 0.0,
+///     acceleration: 0.0,
+/// };
 /// assert_eq!(law.update(&s, 1e-4), alone.update(&s, 1e-4));
 /// # Ok::<(), vscpid_control::ConfigError>(())
 /// ```
