@@ -12,7 +12,7 @@ use vscpid_control::{ControlLaw, ControlOutput, Fault, TrackingSignals};
 use vscpid_sim::scenario::{AntiWindupKind, ControllerSpec, DerivativeKind, SwitchingKind};
 use vscpid_sim::ScenarioLaw;
 
-use crate::vars::{
+use crate::variable::{
     Access, Causality, EnumType, ParamDef, Params, Value, VarType, Variability, Variable,
 };
 
@@ -103,11 +103,7 @@ pub fn fault_value(f: Fault) -> i32 {
 
 /// `"mm"` or `"m"`: the unit of `u` for the scenario's `[controller] output_unit`.
 pub fn output_unit_name(p: &Params) -> &'static str {
-    if p.scenario.controller.output_unit.spool_m_per_unit() == 1.0 {
-        "m"
-    } else {
-        "mm"
-    }
+    p.scenario.controller.output_unit.symbol()
 }
 
 fn input(vr: u32, name: &str, unit: &'static str, description: &str) -> Variable {

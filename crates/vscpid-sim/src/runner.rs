@@ -19,7 +19,7 @@
 //! [`run`] is a loop over [`Simulation::step`]; [`crate::ClosedLoop`] builds the same loop with
 //! defaults.
 
-use vscpid_control::{ControlLaw, ControlOutput, OutputUnit, TrackingSignals};
+use vscpid_control::{ControlLaw, ControlOutput, TrackingSignals};
 use vscpid_plant::Plant;
 
 use crate::disturbance::Disturbance;
@@ -29,115 +29,8 @@ use crate::reference::Reference;
 use crate::sensing::Sensing;
 use crate::simulation::Simulation;
 
-/// The largest number of controller samples a run may have (`duration_s * sample_rate_hz`).
-///
-/// Bounds the run time and whatever an observer keeps per sample (a [`crate::Recorder`] holds a
-/// few hundred bytes a sample): without it a huge but finite duration would loop for ever or
-/// exhaust memory. Scenarios use the same limit.
-pub const MAX_SAMPLES: f64 = 1e8;
-
-/// The largest number of RK4 substeps per sample period.
-pub const MAX_SUBSTEPS: usize = 1000;
-
-/// Timing and units of a run.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RunConfig {
-    /// Controller sample rate (Hz), `Ts = 1/rate_hz`.
-    pub sample_rate_hz: f64,
-    /// RK4 steps per sample period, in `[1, MAX_SUBSTEPS]`.
-    pub substeps: usize,
-    /// Run length (s), finite, `> 0`, with `duration_s * sample_rate_hz <= MAX_SAMPLES`.
-    pub duration_s: f64,
-    /// What one unit of controller output is in spool travel (mm or m).
-    pub output_unit: OutputUnit,
-}
-
-impl RunConfig {
-    /// The sample period (s).
-    pub fn sample_period_s(&self) -> f64 {
-        1.0 / self.sample_rate_hz
-    }
-
-    /// The index `K` of the last sample.
-    pub fn last_sample(&self) -> u64 {
-        (self.duration_s * self.sample_rate_hz - 1e-9)
-            .ceil()
-            .max(0.0) as u64
-    }
-
-    pub(crate) fn check(&self) -> Result<(), SimError> {
-        let bad = |field, value, allowed| {
-            Err(SimError::InvalidConfig {
-                field,
-                value,
-                allowed,
-            })
-        };
-        if !(self.sample_rate_hz.is_finite() && self.sample_rate_hz > 0.0) {
-            return bad("sample_rate_hz", self.sample_rate_hz, "finite and > 0");
-        }
-        if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
-            return bad(
-                "substeps",
-                self.substeps as f64,
-                "in [1, 1000] (MAX_SUBSTEPS)",
-            );
-        }
-        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return bad("duration_s", self.duration_s, "finite and > 0");
-        }
-        // Both factors are finite and positive here; an overflow gives +inf, also rejected.
-        if self.duration_s * self.sample_rate_hz > MAX_SAMPLES {
-            return bad(
-                "duration_s",
-                self.duration_s,
-                "such that duration_s * sample_rate_hz <= 1e8 samples (MAX_SAMPLES)",
-            );
-        }
-        Ok(())
-    }
-}
-
-/// Checks a run configuration and that the plant schedule is not empty.
-pub(crate) fn check_loop(plants: usize, config: &RunConfig) -> Result<(), SimError> {
-    config.check()?;
-    if plants == 0 {
-        return Err(SimError::InvalidConfig {
-            field: "plants",
-            value: 0.0,
-            allowed: "at least one plant",
-        });
-    }
-    Ok(())
-}
-
-/// One plant of a schedule, active from the first sample instant `>= start_s`.
-#[derive(Clone, Debug)]
-pub struct PlantPhase<P> {
-    /// Start time (s); the first phase should start at or before 0.
-    pub start_s: f64,
-    /// The plant.
-    pub plant: P,
-}
-
-/// Counters of a run (no wall-clock times, so runs compare bit for bit).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct RunStats {
-    /// Number of controller samples (`K + 1`).
-    pub samples: u64,
-    /// RK4 steps taken (`K * substeps`).
-    pub rk4_steps: u64,
-    /// Right-hand-side evaluations (4 per RK4 step).
-    pub rhs_evaluations: u64,
-    /// Final time (s).
-    pub final_time_s: f64,
-    /// Samples at which the controller reported a fault (and output its safe value).
-    pub controller_faults: u64,
-    /// Samples at which the controller's output limits were active.
-    pub saturated_samples: u64,
-    /// Largest |spool command| (m).
-    pub max_abs_spool_command_m: f64,
-}
+/// The run's configuration types, defined in [`crate::run_config`].
+pub use crate::run_config::{PlantPhase, RunConfig, RunStats, MAX_SAMPLES, MAX_SUBSTEPS};
 
 /// A `&mut` controller as an owned one (lets [`run`] lend its caller's controller to a
 /// [`Simulation`]).
@@ -175,7 +68,7 @@ where
     C: ControlLaw<f64> + ?Sized,
 {
     // Checked before the sensor is lent out, so that a rejected run leaves it untouched.
-    check_loop(plants.len(), config)?;
+    crate::run_config::check_loop(plants.len(), config)?;
     let owned_sensing = std::mem::replace(sensing, Sensing::Ideal);
     let mut sim = Simulation::new(
         plants,
@@ -221,6 +114,7 @@ mod tests {
     use super::*;
     use crate::disturbance::DisturbanceSpec;
     use crate::observer::Recorder;
+    use vscpid_control::OutputUnit;
     use vscpid_plant::{PlantInput, PlantOutputs};
 
     /// `x0' = (xv - x0)/τ` (a first-order lag driven by the spool), `x1' = FL` (integrates the load).
@@ -299,6 +193,26 @@ mod tests {
         }
     }
 
+    /// The [`Lag`] from rest under `u = gain (r - y)`, every sample recorded.
+    fn lag_loop(tau: f64, gain: f64, r: f64, config: &RunConfig) -> Recorder {
+        let mut rec = Recorder::default();
+        run(
+            &[PlantPhase {
+                start_s: 0.0,
+                plant: Lag { tau },
+            }],
+            [0.0, 0.0],
+            &Reference::Constant { position_m: r },
+            &Disturbance::none(),
+            &mut Sensing::Ideal,
+            &mut Proportional(gain),
+            config,
+            &mut [&mut rec],
+        )
+        .unwrap();
+        rec
+    }
+
     #[test]
     fn zoh_rk4_matches_the_exact_discrete_closed_loop() {
         // Exact ZOH discretisation: x_{k+1} = a x_k + (1-a) u_k, a = exp(-Ts/τ), u_k = kp (r - x_k),
@@ -308,21 +222,7 @@ mod tests {
         let q = a - (1.0 - a) * kp;
         let xss = kp * r / (1.0 + kp);
         for (unit, gain) in [(OutputUnit::Metre, kp), (OutputUnit::Millimetre, kp * 1e3)] {
-            let mut rec = Recorder::default();
-            run(
-                &[PlantPhase {
-                    start_s: 0.0,
-                    plant: Lag { tau },
-                }],
-                [0.0, 0.0],
-                &Reference::Constant { position_m: r },
-                &Disturbance::none(),
-                &mut Sensing::Ideal,
-                &mut Proportional(gain),
-                &cfg(1.0 / ts, 0.5, unit),
-                &mut [&mut rec],
-            )
-            .unwrap();
+            let rec = lag_loop(tau, gain, r, &cfg(1.0 / ts, 0.5, unit));
             assert_eq!(rec.records.len(), 501);
             for s in &rec.records {
                 let exact = xss + (0.0 - xss) * q.powi(s.step as i32);
@@ -335,6 +235,53 @@ mod tests {
                 assert!((s.spool_command_m - kp * (r - s.plant.position_m)).abs() < 1e-12);
             }
         }
+    }
+
+    /// The least-squares slope of `log err` against `log h`.
+    fn loglog_slope(h: &[f64], err: &[f64]) -> f64 {
+        let x: Vec<f64> = h.iter().map(|v| v.ln()).collect();
+        let y: Vec<f64> = err.iter().map(|v| v.ln()).collect();
+        let n = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+        sxy / sxx
+    }
+
+    #[test]
+    fn the_runners_rk4_converges_at_fourth_order_in_the_substeps() {
+        // The loop of `zoh_rk4_matches_the_exact_discrete_closed_loop` with a sample period as
+        // long as the lag's time constant, so that the substeps' RK4 error stands well above
+        // rounding: against the exact sampled loop `x_k = x_ss + (x_0 - x_ss) q^k`, the largest
+        // error over the samples falls as `(Ts / substeps)^4`.
+        let (tau, ts, kp, r) = (0.01f64, 0.01f64, 1.0f64, 0.02f64);
+        let a = (-ts / tau).exp();
+        let q = a - (1.0 - a) * kp;
+        let xss = kp * r / (1.0 + kp);
+        let mut hs = Vec::new();
+        let mut errs = Vec::new();
+        for substeps in [2usize, 4, 8, 16] {
+            let config = RunConfig {
+                substeps,
+                ..cfg(1.0 / ts, 0.3, OutputUnit::Metre)
+            };
+            let rec = lag_loop(tau, kp, r, &config);
+            assert_eq!(rec.records.len(), 31);
+            let err = rec
+                .records
+                .iter()
+                .map(|s| (s.plant.position_m - (xss - xss * q.powi(s.step as i32))).abs())
+                .fold(0.0, f64::max);
+            hs.push(ts / substeps as f64);
+            errs.push(err);
+        }
+        let order = loglog_slope(&hs, &errs);
+        assert!(
+            (order - 4.0).abs() < 0.3,
+            "observed order {order}, errors {errs:?}"
+        );
+        // Far above rounding at the finest step, so the slope is the method's.
+        assert!(errs[3] > 1e-12, "errors {errs:?}");
     }
 
     #[test]
