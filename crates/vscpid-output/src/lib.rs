@@ -1,7 +1,8 @@
 //! # vscpid-output
 //!
 //! The one crash-safe output writer of vscpid: every file the CLI, the study crate and the
-//! Python package write goes through it (see `docs/reliability.md`).
+//! Python package write goes through it (see `docs/reliability.md`); and the one bounded
+//! reader of the files they read.
 //!
 //! * [`AtomicFile`], [`write_bytes`], [`write_with`]: a file is written under a hidden temporary
 //!   name in its final folder and renamed onto its final name once complete; special files and
@@ -14,6 +15,9 @@
 //!   [`OutputDir::finish`] writes it, last; a rerun removes the previous run's files it does
 //!   not rewrite; an advisory lock keeps a second writer out of the folder. See the [`folder`]
 //!   module docs.
+//! * [`input`]: every file vscpid reads (scenario, CSV reference, shard files, FMU resources)
+//!   must be a regular file within a size limit; fifos and devices are refused before they are
+//!   opened, and the errors name the file without quoting it.
 //!
 //! ```
 //! use vscpid_output::{begin, write_bytes, Inputs, Manifest};
@@ -35,6 +39,7 @@
 pub mod atomic;
 mod error;
 pub mod folder;
+pub mod input;
 
 pub use atomic::{
     check_output_path, durable, node_kind, prepare_output_dir, remove_stale_temporaries,
@@ -42,3 +47,4 @@ pub use atomic::{
 };
 pub use error::OutputError;
 pub use folder::{begin, Input, Inputs, Manifest, OutputDir, FORMAT, LOCK, MANIFEST};
+pub use input::InputError;

@@ -2,19 +2,55 @@
 
 use vscpid_control::ConfigError;
 use vscpid_ode::OdeError;
+use vscpid_output::InputError;
 use vscpid_plant::ParamError;
-
-use crate::reference::TableError;
 
 /// Why a scenario was rejected. Every variant names the key path (e.g.
 /// `plant.twochamber.mass_kg`, `controllers[1].kp`), the value and the allowed range.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScenarioError {
-    /// The TOML could not be parsed or has an unknown key / wrong type (the message from the
-    /// TOML parser names the key and the line).
+    /// A scenario that cannot be read as one (e.g. a file without the required top-level keys).
     #[error("scenario TOML: {0}")]
     Parse(String),
+    /// The text is not TOML.
+    #[error("scenario TOML: line {line}, column {column} (`{line_text}`): {message}")]
+    Syntax {
+        /// 1-based line of the error (0 when the parser gave no place).
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// The start of that line as written.
+        line_text: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key has a value of the wrong type or an unknown variant, or a table lacks a key it
+    /// needs: the key path (`controllers[2].kp`, `plant.twochamber.bulk_modulus_pa`) and the
+    /// line of that key (of the table's own header for a missing key).
+    #[error("{path} (line {line}, column {column}): {message}")]
+    Key {
+        /// Key path.
+        path: String,
+        /// 1-based line of the key.
+        line: usize,
+        /// 1-based column of the key.
+        column: usize,
+        /// What is wrong (serde's message: the type found and the one expected, or the
+        /// variants allowed).
+        message: String,
+    },
+    /// The scenario file itself could not be read (not a regular file, too large, not UTF-8).
+    #[error(transparent)]
+    Read(InputError),
+    /// A file the scenario names could not be read (`key` is the key that names it).
+    #[error("{key}: {source}")]
+    File {
+        /// The key naming the file, e.g. `reference.path`.
+        key: &'static str,
+        /// Why it could not be read (names the file).
+        source: InputError,
+    },
     /// A key that the table (for the variant its `kind` picks) does not have.
     #[error("unknown key `{key}` in [{table}]: allowed keys are {allowed}")]
     UnknownKey {
@@ -85,6 +121,56 @@ pub enum ScenarioError {
         name: String,
         /// The known names, comma separated.
         known: String,
+    },
+}
+
+/// Why a table could not become a reference.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum TableError {
+    /// Fewer than two rows.
+    #[error("the reference table needs at least 2 rows, got {0}")]
+    TooShort(usize),
+    /// More rows than [`crate::reference::MAX_TABLE_ROWS`].
+    #[error("the reference table has more than {0} rows (allowed: at most {0})")]
+    TooLong(usize),
+    /// A non-finite value.
+    #[error("row {row}: {column} = {value} is not finite")]
+    NonFinite {
+        /// 1-based data row.
+        row: usize,
+        /// Column name.
+        column: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// Times not strictly increasing.
+    #[error("row {row}: time_s = {time_s} does not increase (allowed: strictly increasing)")]
+    NotIncreasing {
+        /// 1-based data row.
+        row: usize,
+        /// The offending time.
+        time_s: f64,
+    },
+    /// A malformed CSV file.
+    #[error("reading the reference CSV: {0}")]
+    Csv(String),
+    /// The time and position columns have different lengths.
+    #[error("time_s has {time_rows} rows but position_m has {position_rows} (allowed: equal)")]
+    LengthMismatch {
+        /// Rows of `time_s`.
+        time_rows: usize,
+        /// Rows of `position_m`.
+        position_rows: usize,
+    },
+    /// The rows are finite but so close in time (or so large) that the spline overflows.
+    #[error(
+        "row {row}: the spline through the table is not finite (rows too close in time or \
+         positions too large; allowed: finite slope and jerk on every interval)"
+    )]
+    IllConditioned {
+        /// 1-based data row at which the spline first became non-finite.
+        row: usize,
     },
 }
 

@@ -9,9 +9,11 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use vscpid_output::input::Limit;
 
 use crate::check::{finite, invalid, non_neg, pos};
 use crate::error::ScenarioError;
+pub use crate::error::TableError;
 
 /// A reference sample: `x1d`, `x2d = x1d'`, `x3d = x1d''` and `x3d' = x1d'''`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -176,52 +178,8 @@ impl Reference {
     }
 }
 
-/// Why a table could not become a reference.
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum TableError {
-    /// Fewer than two rows.
-    #[error("the reference table needs at least 2 rows, got {0}")]
-    TooShort(usize),
-    /// A non-finite value.
-    #[error("row {row}: {column} = {value} is not finite")]
-    NonFinite {
-        /// 1-based data row.
-        row: usize,
-        /// Column name.
-        column: &'static str,
-        /// The value.
-        value: f64,
-    },
-    /// Times not strictly increasing.
-    #[error("row {row}: time_s = {time_s} does not increase (allowed: strictly increasing)")]
-    NotIncreasing {
-        /// 1-based data row.
-        row: usize,
-        /// The offending time.
-        time_s: f64,
-    },
-    /// A malformed CSV file.
-    #[error("reading the reference CSV: {0}")]
-    Csv(String),
-    /// The time and position columns have different lengths.
-    #[error("time_s has {time_rows} rows but position_m has {position_rows} (allowed: equal)")]
-    LengthMismatch {
-        /// Rows of `time_s`.
-        time_rows: usize,
-        /// Rows of `position_m`.
-        position_rows: usize,
-    },
-    /// The rows are finite but so close in time (or so large) that the spline overflows.
-    #[error(
-        "row {row}: the spline through the table is not finite (rows too close in time or \
-         positions too large; allowed: finite slope and jerk on every interval)"
-    )]
-    IllConditioned {
-        /// 1-based data row at which the spline first became non-finite.
-        row: usize,
-    },
-}
+/// The most rows a CSV reference may have: 10 million (1000 s at 10 kHz).
+pub const MAX_TABLE_ROWS: usize = 10_000_000;
 
 /// A tabulated reference `(time_s, position_m)` interpolated by a **natural cubic spline**
 /// (second derivative 0 at both ends), so position, velocity and acceleration are continuous and
@@ -314,7 +272,8 @@ impl TableReference {
         })
     }
 
-    /// Reads a CSV with a header row `time_s,position_m` (extra columns are an error).
+    /// Reads a CSV with a header row `time_s,position_m` (extra columns are an error) and at
+    /// most [`MAX_TABLE_ROWS`] rows.
     pub fn from_csv_reader<R: std::io::Read>(reader: R) -> Result<Self, TableError> {
         let mut rdr = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
@@ -325,13 +284,19 @@ impl TableReference {
             .clone();
         let names: Vec<&str> = headers.iter().collect();
         if names != ["time_s", "position_m"] {
-            return Err(TableError::Csv(format!(
-                "expected the header `time_s,position_m`, got `{}`",
-                names.join(",")
-            )));
+            // The line is not quoted: the path may name any file, whose content is not ours
+            // to show.
+            return Err(TableError::Csv(
+                "the first line is not the header `time_s,position_m` (is this a CSV \
+                 reference?)"
+                    .into(),
+            ));
         }
         let (mut t, mut y) = (Vec::new(), Vec::new());
         for (i, rec) in rdr.records().enumerate() {
+            if i >= MAX_TABLE_ROWS {
+                return Err(TableError::TooLong(MAX_TABLE_ROWS));
+            }
             let rec = rec.map_err(|e| TableError::Csv(e.to_string()))?;
             let parse = |j: usize, name: &str| -> Result<f64, TableError> {
                 let field = rec.get(j).unwrap_or("");
@@ -548,13 +513,18 @@ impl ReferenceSpec {
             },
             Self::Csv { .. } => {
                 let full = self.csv_path(base_dir).unwrap_or_default();
-                let table_err = |source| ScenarioError::Table {
-                    path: full.display().to_string(),
-                    source,
-                };
-                let file = std::fs::File::open(&full)
-                    .map_err(|e| table_err(TableError::Csv(e.to_string())))?;
-                Reference::Table(TableReference::from_csv_reader(file).map_err(table_err)?)
+                let file = vscpid_output::input::open(&full, Limit::TABLE, "CSV reference")
+                    .map_err(|source| ScenarioError::File {
+                        key: "reference.path",
+                        source,
+                    })?;
+                let table = TableReference::from_csv_reader(file).map_err(|source| {
+                    ScenarioError::Table {
+                        path: full.display().to_string(),
+                        source,
+                    }
+                })?;
+                Reference::Table(table)
             }
         })
     }

@@ -155,6 +155,87 @@ fn bad_reference_tables_are_rejected_with_the_row_named() {
     }
 }
 
+/// A CSV reference is a regular file: a device that never ends and a fifo without a writer are
+/// refused at once (no growing buffer, no blocking open), naming `reference.path` and the file;
+/// a file that is not a CSV reference is refused without quoting its first line.
+#[cfg(unix)]
+#[test]
+fn csv_references_are_bounded_regular_files_and_their_content_is_not_echoed() {
+    let dir = std::env::temp_dir().join(format!("vscpid-nasty-{}-files", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("ref.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let start = std::time::Instant::now();
+    for (path, kind) in [
+        ("/dev/zero".to_string(), "character device"),
+        (fifo.display().to_string(), "fifo"),
+        (dir.display().to_string(), "directory"),
+    ] {
+        let e = rejected(&format!("[reference]\nkind = \"csv\"\npath = \"{path}\""));
+        for n in ["reference.path", &path, kind, "not a regular file"] {
+            assert!(e.contains(n), "{path}: `{n}` not in the error: {e}");
+        }
+    }
+    assert!(start.elapsed() < std::time::Duration::from_secs(5));
+    // Someone's private file: the error says what was expected, not what the file holds.
+    let private = dir.join("secret.txt");
+    std::fs::write(&private, "root:$6$secret-hash:19000:0:99999:7:::\n").unwrap();
+    let e = rejected(&format!(
+        "[reference]\nkind = \"csv\"\npath = \"{}\"",
+        private.display()
+    ));
+    assert!(
+        e.contains("secret.txt") && e.contains("time_s,position_m"),
+        "{e}"
+    );
+    assert!(!e.contains("secret-hash") && !e.contains("root:"), "{e}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A stream of rows that never ends stops at the row limit instead of growing.
+#[test]
+fn a_never_ending_table_stops_at_the_row_limit() {
+    struct Rows {
+        head: &'static [u8],
+        row: u64,
+        pending: Vec<u8>,
+    }
+    impl std::io::Read for Rows {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if !self.head.is_empty() {
+                let n = self.head.len().min(buf.len());
+                buf[..n].copy_from_slice(&self.head[..n]);
+                self.head = &self.head[n..];
+                return Ok(n);
+            }
+            if self.pending.is_empty() {
+                self.pending = format!("{},0\n", self.row).into_bytes();
+                self.row += 1;
+            }
+            let n = self.pending.len().min(buf.len());
+            buf[..n].copy_from_slice(&self.pending[..n]);
+            self.pending.drain(..n);
+            Ok(n)
+        }
+    }
+    let rows = Rows {
+        head: b"time_s,position_m\n",
+        row: 0,
+        pending: Vec::new(),
+    };
+    let e = vscpid_sim::reference::TableReference::from_csv_reader(std::io::BufReader::new(rows))
+        .unwrap_err();
+    assert_eq!(
+        e,
+        vscpid_sim::reference::TableError::TooLong(vscpid_sim::reference::MAX_TABLE_ROWS)
+    );
+}
+
 #[test]
 fn convergence_study_with_absurd_doublings_errors_instead_of_allocating() {
     // 10 kHz · 2^i passes the 1e6 Hz limit at i = 7: the study stops with an error naming the

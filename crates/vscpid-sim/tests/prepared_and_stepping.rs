@@ -100,7 +100,10 @@ fn a_prepared_scenario_reads_its_csv_reference_once() {
     std::fs::remove_file(&csv).unwrap();
     assert!(matches!(
         run_scenario(&s, 2, &mut []),
-        Err(SimError::Scenario(ScenarioError::Table { .. }))
+        Err(SimError::Scenario(ScenarioError::File {
+            key: "reference.path",
+            ..
+        }))
     ));
     assert_eq!(records(&prepared, 2), before);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -353,7 +356,8 @@ fn scenario_files_are_bounded_regular_and_say_what_they_are() {
     big.resize(MAX_SCENARIO_FILE_BYTES as usize + 1, b'x');
     let p = temp_file("big.toml", &big);
     let e = load_err(&p);
-    assert!(e.contains("1048576-byte (1 MiB) limit"), "{e}");
+    assert!(e.contains("big.toml"), "{e}");
+    assert!(e.contains("larger than the 1 MiB limit"), "{e}");
     // At the limit it is read.
     big.truncate(MAX_SCENARIO_FILE_BYTES as usize);
     let p = temp_file("at-limit.toml", &big);

@@ -8,15 +8,16 @@
 //! default scenario. [`Scenario::to_toml_string`] writes every key, so its output is a complete,
 //! editable file that parses back to the same scenario.
 
-use std::io::Read;
 use std::path::Path;
+
+use vscpid_output::input::{self, Limit};
 
 use super::schema::Scenario;
 use crate::error::ScenarioError;
 
 /// The largest scenario file [`Scenario::from_toml_file`] reads: 1 MiB (a complete scenario is
 /// about 3 kB; a CSV reference is a separate file).
-pub const MAX_SCENARIO_FILE_BYTES: u64 = 1 << 20;
+pub const MAX_SCENARIO_FILE_BYTES: u64 = Limit::TEXT.bytes;
 
 /// The top-level keys a scenario file must state: what it is called and how long it runs.
 pub const REQUIRED_FILE_KEYS: [&str; 2] = ["name", "duration_s"];
@@ -45,41 +46,21 @@ pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
 }
 
 fn toml_error(text: &str, e: &toml::de::Error) -> ScenarioError {
-    ScenarioError::Parse(toml_error_line(text, e))
+    super::keys::locate(text, e)
 }
 
-/// Reads at most [`MAX_SCENARIO_FILE_BYTES`] of a regular file, as UTF-8.
+/// Reads the scenario file: a regular file of at most [`MAX_SCENARIO_FILE_BYTES`], as UTF-8.
 fn read_bounded(path: &Path) -> Result<String, ScenarioError> {
-    let err = |what: String| ScenarioError::Parse(format!("reading {}: {what}", path.display()));
-    let limit = || {
-        format!("larger than the {MAX_SCENARIO_FILE_BYTES}-byte (1 MiB) limit of a scenario file")
-    };
-    // `stat` before `open`: opening a FIFO would block until a writer appears.
-    let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(err("not a regular file".into()));
-    }
-    if meta.len() > MAX_SCENARIO_FILE_BYTES {
-        return Err(err(limit()));
-    }
-    let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
-    // The file may have changed since `stat`: read one byte past the limit to tell.
-    let mut bytes = Vec::new();
-    file.take(MAX_SCENARIO_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| err(e.to_string()))?;
-    if bytes.len() as u64 > MAX_SCENARIO_FILE_BYTES {
-        return Err(err(limit()));
-    }
-    String::from_utf8(bytes).map_err(|e| err(format!("not UTF-8 text ({e})")))
+    input::read_text(path, Limit::TEXT, "scenario file").map_err(ScenarioError::Read)
 }
 
 impl Scenario {
     /// Parses and validates a scenario. Relative CSV paths resolve against the working directory.
     ///
     /// # Errors
-    /// [`ScenarioError::Parse`] for TOML syntax, unknown keys (the message names the key) and
-    /// wrong types; the validation errors of [`Scenario::validate`].
+    /// [`ScenarioError::Syntax`] for text that is not TOML; [`ScenarioError::Key`] for a value
+    /// of the wrong type or an unknown variant (naming the key path and its line);
+    /// [`ScenarioError::UnknownKey`]; the validation errors of [`Scenario::validate`].
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
         Self::from_toml_str_in(text, None)
     }
@@ -103,9 +84,9 @@ impl Scenario {
     /// Reads, parses and validates a scenario file; relative CSV paths resolve against its folder.
     ///
     /// # Errors
-    /// [`ScenarioError::Parse`] when the path is not a regular file, is larger than
-    /// [`MAX_SCENARIO_FILE_BYTES`], is not UTF-8, or lacks one of [`REQUIRED_FILE_KEYS`];
-    /// otherwise as [`Scenario::from_toml_str`].
+    /// [`ScenarioError::Read`] when the path is not a regular file, is larger than
+    /// [`MAX_SCENARIO_FILE_BYTES`] or is not UTF-8; [`ScenarioError::Parse`] when it lacks one
+    /// of [`REQUIRED_FILE_KEYS`]; otherwise as [`Scenario::from_toml_str`].
     pub fn from_toml_file(path: &Path) -> Result<Self, ScenarioError> {
         let text = read_bounded(path)?;
         let mut scenario: Self = toml::from_str(&text).map_err(|e| toml_error(&text, &e))?;
@@ -208,8 +189,8 @@ mod tests {
         // Ideal sensing is a struct variant (its loop options): serde's own check.
         assert!(
             e.contains(
-                "`[sensing]`): unknown field `position_noise_std_m`, expected \
-                        `delay_samples` or `acceleration`"
+                "sensing.position_noise_std_m (line 3, column 1): unknown field \
+                 `position_noise_std_m`, expected `delay_samples` or `acceleration`"
             ),
             "{e}"
         );

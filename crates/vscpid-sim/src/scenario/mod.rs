@@ -14,6 +14,7 @@
 mod build;
 mod builtins;
 mod convergence;
+mod keys;
 mod load;
 mod prepared;
 mod run;
