@@ -114,6 +114,36 @@ pub enum ScenarioError {
         /// `have the same name` or ``both map to the file stem `…` ``.
         why: String,
     },
+    /// The two-chamber plant cannot hold the load at `t = 0` at rest with the valve closed.
+    #[error(
+        "the load at t = 0 ([[disturbance]]: {load_n} N) cannot be held at rest at \
+         initial_position_m = {position_m} m: the chambers would start at p1 = {:.3} MPa, \
+         p2 = {:.3} MPa, outside [pressure_floor_pa, supply_pressure_pa] = [{:.3}, {:.3}] MPa \
+         (allowed: a load in [{min_n:.1}, {max_n:.1}] N, the capacity of the supply on the \
+         piston areas of plant.twochamber scaled by [uncertainty])",
+        cap_pressure_pa / 1e6,
+        rod_pressure_pa / 1e6,
+        floor_pa / 1e6,
+        supply_pa / 1e6
+    )]
+    RestLoad {
+        /// The load at `t = 0` (N).
+        load_n: f64,
+        /// The initial position (m).
+        position_m: f64,
+        /// The cap-side pressure the rest state would need (Pa).
+        cap_pressure_pa: f64,
+        /// The rod-side pressure the rest state would need (Pa).
+        rod_pressure_pa: f64,
+        /// `pressure_floor_pa` (Pa).
+        floor_pa: f64,
+        /// `supply_pressure_pa` (Pa).
+        supply_pa: f64,
+        /// The smallest load held at rest (N).
+        min_n: f64,
+        /// The largest load held at rest (N).
+        max_n: f64,
+    },
     /// No built-in scenario has that name.
     #[error("no built-in scenario `{name}` (known: {known})")]
     UnknownBuiltin {

@@ -278,3 +278,49 @@ fn duplicate_controller_names_are_rejected() {
     assert_eq!(scenario::file_stem("My PID/2"), "my-pid-2");
     assert_eq!(scenario::file_stem("  "), "run");
 }
+
+/// The two-chamber plant starts at rest holding the load at `t = 0` with the valve closed: up
+/// to `ps A1` (the supply on the cap side, the rod side at tank pressure) it can; beyond, the
+/// rest state would need a cap pressure above the supply, and the scenario is refused naming
+/// the load and the capacity.
+#[test]
+fn a_rest_load_beyond_the_supply_capacity_is_refused() {
+    let spec = vscpid_plant::TwoChamberSpec::default();
+    let capacity = spec.supply_pressure_pa * spec.cap_area_m2;
+    let scenario = |force: f64| {
+        format!(
+            "[plant]\nmodel = \"twochamber\"\n\
+             [[disturbance]]\nkind = \"load_step\"\ntime_s = 0.0\nforce_n = {force}\nramp_s = 0.0\n"
+        )
+    };
+    let held = Scenario::from_toml_str(&scenario(0.999 * capacity)).unwrap();
+    // Its rest state's pressures, from the plant's own outputs: inside [floor, supply].
+    let plant = vscpid_plant::TwoChamberModel::new(
+        vscpid_plant::TwoChamberParams::try_new(held.plant.twochamber).unwrap(),
+    );
+    use vscpid_plant::Plant;
+    let x = plant.rest_state(0.0, 0.999 * capacity);
+    let out = plant.outputs(&x, &vscpid_plant::PlantInput::default());
+    let p1 = out.cap_pressure_pa.unwrap();
+    assert!(
+        p1 <= spec.supply_pressure_pa && p1 > 0.99 * spec.supply_pressure_pa,
+        "{p1}"
+    );
+    let (_, max) = plant.rest_load_range_n(0.0);
+    assert!(
+        (max - capacity).abs() < 1e-9 * capacity,
+        "{max} vs {capacity}"
+    );
+    let e = rejected(&scenario(1.001 * capacity));
+    for n in [
+        "cannot be held at rest",
+        &format!("{:.1}", 1.001 * capacity),
+        &format!("{capacity:.1}] N"),
+        "supply_pressure_pa",
+    ] {
+        assert!(e.contains(n), "`{n}` not in the error: {e}");
+    }
+    // The paper model takes the load as an input of its third-order form: no rest pressures.
+    let paper = scenario(1.001 * capacity).replace("twochamber", "paper");
+    assert!(Scenario::from_toml_str(&paper).is_ok());
+}

@@ -424,6 +424,43 @@ impl TwoChamberModel {
     }
 }
 
+impl TwoChamberModel {
+    /// The chamber pressures `(p1, p2)` of [`Plant::rest_state`]: the zero-velocity limit of
+    /// steady extension holding `K y + FL`, `pL = (K y + FL)/A1`,
+    /// `p1 = (pL + n pT + n³ ps)/(1+n³)`, `p2 = pT + n²(ps - p1)`.
+    pub fn rest_pressures_pa(&self, position_m: f64, load_force_n: f64) -> (f64, f64) {
+        let s = &self.params.spec;
+        let n = self.params.area_ratio();
+        let (n2, n3) = (n * n, n * n * n);
+        let (ps, pt) = (s.supply_pressure_pa, s.tank_pressure_pa);
+        let pl = (s.stiffness_n_per_m * position_m + load_force_n) / s.cap_area_m2;
+        let p1 = (pl + n * pt + n3 * ps) / (1.0 + n3);
+        (p1, pt + n2 * (ps - p1))
+    }
+
+    /// The loads `[min, max]` (N) the closed valve can hold at rest at `position_m` with both
+    /// chamber pressures of [`TwoChamberModel::rest_pressures_pa`] inside
+    /// `[pressure_floor_pa, supply_pressure_pa]`; with `pT = 0` and a floor of 0 the upper end
+    /// is `ps A1 - K y` (the supply on the cap side, the rod side empty).
+    pub fn rest_load_range_n(&self, position_m: f64) -> (f64, f64) {
+        let s = &self.params.spec;
+        let n = self.params.area_ratio();
+        let (n2, n3) = (n * n, n * n * n);
+        let (ps, pt, floor) = (
+            s.supply_pressure_pa,
+            s.tank_pressure_pa,
+            s.pressure_floor_pa,
+        );
+        // p1 in [floor, ps] and p2 = pT + n²(ps - p1) in [floor, ps].
+        let lo = floor.max(ps - (ps - pt) / n2);
+        let hi = ps.min(ps - (floor - pt) / n2);
+        let load = |p1: f64| {
+            (p1 * (1.0 + n3) - n * pt - n3 * ps) * s.cap_area_m2 - s.stiffness_n_per_m * position_m
+        };
+        (load(lo), load(hi))
+    }
+}
+
 impl Plant<6> for TwoChamberModel {
     fn name(&self) -> &'static str {
         "twochamber"
@@ -440,13 +477,7 @@ impl Plant<6> for TwoChamberModel {
     /// (so `p1 A1 - p2 A2 = K y + FL`). The oil states are those of these pressures
     /// ([`TwoChamberModel::oil_state_for_pressure_pa`]).
     fn rest_state(&self, position_m: f64, load_force_n: f64) -> [f64; 6] {
-        let s = &self.params.spec;
-        let n = self.params.area_ratio();
-        let (n2, n3) = (n * n, n * n * n);
-        let (ps, pt) = (s.supply_pressure_pa, s.tank_pressure_pa);
-        let pl = (s.stiffness_n_per_m * position_m + load_force_n) / s.cap_area_m2;
-        let p1 = (pl + n * pt + n3 * ps) / (1.0 + n3);
-        let p2 = pt + n2 * (ps - p1);
+        let (p1, p2) = self.rest_pressures_pa(position_m, load_force_n);
         [
             position_m,
             0.0,

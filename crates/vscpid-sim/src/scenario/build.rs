@@ -30,46 +30,62 @@ fn switching(kind: SwitchingKind, width: f64) -> Switching<f64> {
     }
 }
 
-/// Maps a control-crate field (e.g. `gains.kp`) to the scenario key and its value.
-fn controller_error(index: usize, spec: &ControllerSpec, e: ConfigError) -> ScenarioError {
-    let field = e.field();
-    let key = match field {
-        "limits" | "limits.min" => "controller.min_u".to_string(),
-        "limits.max" => "controller.max_u".to_string(),
-        f => {
-            let k = f
-                .trim_start_matches("gains.")
-                .replace("switching.boundary_layer", "switching_width")
-                .replace("switching.width", "switching_width")
-                .replace("switching.delta", "switching_width")
-                .replace("derivative.time_constant_s", "derivative_time_constant_s")
-                .replace("anti_windup.tracking_time_s", "tracking_time_s");
-            format!("controllers[{index}].{k}")
-        }
+/// The scenario key of a control-crate field (e.g. `gains.kp` -> `kp`), with that key's value
+/// in `spec`: one entry per field the control crate's `try_new` functions name.
+fn controller_key(spec: &ControllerSpec, field: &str) -> Option<(&'static str, f64)> {
+    let switching_width = || match spec {
+        ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s) => s.switching_width,
+        ControllerSpec::Smc(s) => s.switching_width,
+        ControllerSpec::Pid(_) => f64::NAN,
     };
-    let value = match spec {
-        ControllerSpec::Pid(s) => match field {
-            "gains.kp" => s.kp,
-            "gains.ki" => s.ki,
-            "gains.kd" => s.kd,
-            "derivative.time_constant_s" => s.derivative_time_constant_s,
-            "anti_windup.tracking_time_s" => s.tracking_time_s,
-            _ => f64::NAN,
-        },
-        ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s) => match field {
-            f if f.starts_with("switching.") => s.switching_width,
-            f => s.gains().get(f).unwrap_or(f64::NAN),
-        },
-        ControllerSpec::Smc(s) => match field {
-            "gains.lambda1" => s.lambda1,
-            "gains.lambda2" => s.lambda2,
-            "gains.h" => s.h,
-            f if f.starts_with("switching.") => s.switching_width,
-            _ => f64::NAN,
+    Some(match (spec, field) {
+        (ControllerSpec::Pid(s), "gains.kp") => ("kp", s.kp),
+        (ControllerSpec::Pid(s), "gains.ki") => ("ki", s.ki),
+        (ControllerSpec::Pid(s), "gains.kd") => ("kd", s.kd),
+        (ControllerSpec::Pid(s), "derivative.time_constant_s") => {
+            ("derivative_time_constant_s", s.derivative_time_constant_s)
+        }
+        (ControllerSpec::Pid(s), "anti_windup.tracking_time_s") => {
+            ("tracking_time_s", s.tracking_time_s)
+        }
+        (ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s), "gains.kp") => ("kp", s.kp),
+        (ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s), "gains.kd") => ("kd", s.kd),
+        (ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s), "gains.lambda1") => {
+            ("lambda1", s.lambda1)
+        }
+        (ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s), "gains.lambda2") => {
+            ("lambda2", s.lambda2)
+        }
+        (ControllerSpec::Vspid(s) | ControllerSpec::Vscpid(s), "gains.h") => ("h", s.h),
+        (ControllerSpec::Smc(s), "gains.lambda1") => ("lambda1", s.lambda1),
+        (ControllerSpec::Smc(s), "gains.lambda2") => ("lambda2", s.lambda2),
+        (ControllerSpec::Smc(s), "gains.h") => ("h", s.h),
+        (_, "switching.boundary_layer" | "switching.width" | "switching.delta") => {
+            ("switching_width", switching_width())
+        }
+        _ => return None,
+    })
+}
+
+/// The control crate's error of controller `index` as a scenario error naming the key.
+fn controller_error(
+    index: usize,
+    spec: &ControllerSpec,
+    limits: (f64, f64),
+    e: ConfigError,
+) -> ScenarioError {
+    let (path, value) = match e.field() {
+        "limits" | "limits.min" => ("controller.min_u".to_string(), limits.0),
+        "limits.max" => ("controller.max_u".to_string(), limits.1),
+        field => match controller_key(spec, field) {
+            Some((key, value)) => (format!("controllers[{index}].{key}"), value),
+            // A field of the control crate without a scenario key of its own: named as the
+            // control crate names it.
+            None => (format!("controllers[{index}] ({field})"), f64::NAN),
         },
     };
     ScenarioError::Controller {
-        path: key,
+        path,
         value,
         source: e,
     }
@@ -161,7 +177,7 @@ impl Scenario {
                 value: c.min_u,
                 source: e,
             })?;
-        let err = |e| controller_error(index, spec, e);
+        let err = |e| controller_error(index, spec, (c.min_u, c.max_u), e);
         Ok(match spec {
             ControllerSpec::Pid(s) => {
                 let derivative = match s.derivative {
@@ -350,5 +366,56 @@ impl Scenario {
                 ScenarioPlants::TwoChamber(plants)
             }
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every field the control crate rejects is named by a key the `[[controllers]]` entry has
+    /// (a key of its own TOML), with the value written there.
+    #[test]
+    fn every_rejected_controller_field_names_a_scenario_key() {
+        let cases: [(&str, &str, &str); 14] = [
+            ("pid", "kp", "-1.0"),
+            ("pid", "ki", "-1.0"),
+            ("pid", "kd", "-1.0"),
+            ("pid", "derivative_time_constant_s", "-1.0"),
+            ("pid", "tracking_time_s", "-1.0"),
+            ("vspid", "kp", "-1.0"),
+            ("vspid", "lambda1", "-1.0"),
+            ("vscpid", "kd", "-1.0"),
+            ("vscpid", "lambda2", "-1.0"),
+            ("vscpid", "h", "-1.0"),
+            ("vscpid", "switching_width", "-1.0"),
+            ("smc", "lambda1", "-1.0"),
+            ("smc", "h", "-1.0"),
+            ("smc", "switching_width", "-1.0"),
+        ];
+        for (kind, key, value) in cases {
+            let extra = match (kind, key) {
+                ("pid", "derivative_time_constant_s") => "derivative = \"filtered\"\n",
+                ("pid", "tracking_time_s") => "anti_windup = \"back_calculation\"\n",
+                (_, "switching_width") => "switching = \"tanh\"\n",
+                _ => "",
+            };
+            let text = format!(
+                "[[controllers]]\nkind = \"pid\"\n[[controllers]]\nkind = \"{kind}\"\n{extra}{key} = {value}\n"
+            );
+            let mut s: Scenario = toml::from_str(&text).unwrap();
+            s.base_dir = None;
+            let e = s.build_law(1).unwrap_err();
+            let ScenarioError::Controller { path, value: v, .. } = &e else {
+                panic!("{kind}.{key}: {e:?}");
+            };
+            assert_eq!(path, &format!("controllers[1].{key}"), "{e}");
+            assert_eq!(*v, -1.0, "{e}");
+            let written = toml::to_string(&s.controllers[1]).unwrap();
+            assert!(
+                written.contains(&format!("{key} = ")),
+                "{key} not in\n{written}"
+            );
+        }
     }
 }

@@ -258,6 +258,7 @@ impl Scenario {
                 }
             }
         }
+        self.check_rest_load()?;
         self.controller.limits()?;
         if self.controllers.is_empty() {
             return Err(invalid(
@@ -290,5 +291,41 @@ impl Scenario {
             .collect::<Result<Vec<_>, _>>()?;
         self.metrics.validate()?;
         Ok((reference, laws))
+    }
+
+    /// The two-chamber plant starts at rest holding the load at `t = 0` with the valve closed:
+    /// a load beyond what the supply can hold would start it with chamber pressures outside
+    /// `[pressure_floor_pa, supply_pressure_pa]` (361 MPa against a 7 MPa supply), a state no
+    /// cylinder reaches.
+    fn check_rest_load(&self) -> Result<(), ScenarioError> {
+        if self.plant.model != PlantModelKind::Twochamber {
+            return Ok(());
+        }
+        let Ok(params) = TwoChamberParams::try_new(self.plant.twochamber.scaled(&self.uncertainty))
+        else {
+            return Ok(());
+        };
+        let plant = vscpid_plant::TwoChamberModel::new(params);
+        let y0 = self.initial_position_m;
+        let (load, _) = self
+            .build_disturbance()
+            .evaluate(&crate::disturbance::LoadContext::default());
+        let (p1, p2) = plant.rest_pressures_pa(y0, load);
+        let spec = plant.params().spec();
+        let inside = |p: f64| p >= spec.pressure_floor_pa && p <= spec.supply_pressure_pa;
+        if inside(p1) && inside(p2) {
+            return Ok(());
+        }
+        let (min_n, max_n) = plant.rest_load_range_n(y0);
+        Err(ScenarioError::RestLoad {
+            load_n: load,
+            position_m: y0,
+            cap_pressure_pa: p1,
+            rod_pressure_pa: p2,
+            floor_pa: spec.pressure_floor_pa,
+            supply_pa: spec.supply_pressure_pa,
+            min_n,
+            max_n,
+        })
     }
 }
