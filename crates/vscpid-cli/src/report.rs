@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use vscpid_output::escape::html as escape;
 use vscpid_paper::verdict::{ClaimOutcome, Verdict};
 
 /// One element of a report.
@@ -58,26 +59,29 @@ impl Report {
         self.blocks.push(block);
     }
 
-    /// Renders Markdown.
+    /// Renders Markdown. The blocks hold plain text: it is escaped
+    /// ([`vscpid_output::escape::markdown`]), so names and messages show as written; a
+    /// preformatted block gets a fence its text cannot close.
     pub fn to_markdown(&self) -> String {
-        let mut out = format!("# {}\n\n", self.title);
+        use vscpid_output::escape::{markdown as md, markdown_fence};
+        let mut out = format!("# {}\n\n", md(&self.title));
         for b in &self.blocks {
             match b {
                 Block::Heading(level, text) => {
                     let hashes = "#".repeat(usize::from((*level).clamp(1, 6)));
-                    let _ = writeln!(out, "{hashes} {text}\n");
+                    let _ = writeln!(out, "{hashes} {}\n", md(text));
                 }
                 Block::Para(text) => {
-                    let _ = writeln!(out, "{text}\n");
+                    let _ = writeln!(out, "{}\n", md(text));
                 }
                 Block::List(items) => {
                     for i in items {
-                        let _ = writeln!(out, "- {i}");
+                        let _ = writeln!(out, "- {}", md(i));
                     }
                     out.push('\n');
                 }
                 Block::Table { header, rows } => {
-                    let cell = |s: &String| s.replace('|', "\\|");
+                    let cell = |s: &String| md(s);
                     let _ = writeln!(
                         out,
                         "| {} |",
@@ -94,10 +98,11 @@ impl Report {
                     out.push('\n');
                 }
                 Block::Pre(text) => {
-                    let _ = writeln!(out, "```text\n{}\n```\n", text.trim_end());
+                    let fence = markdown_fence(text);
+                    let _ = writeln!(out, "{fence}text\n{}\n{fence}\n", text.trim_end());
                 }
                 Block::Figure { caption, file, .. } => {
-                    let _ = writeln!(out, "![{caption}]({file})\n");
+                    let _ = writeln!(out, "![{}]({file})\n", md(caption));
                 }
             }
         }
@@ -192,21 +197,6 @@ fn class_of(cell: &str) -> &'static str {
 /// simulator's message format, `vscpid_sim::outcome::fmt_num`).
 pub fn num(v: f64) -> String {
     vscpid_sim::outcome::fmt_num(v)
-}
-
-/// Escapes text for HTML.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            _ => out.push(c),
-        }
-    }
-    out
 }
 
 fn strip_xml_declaration(svg: &str) -> &str {

@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use vscpid_output::input::{self, Limit};
 use vscpid_sim::reference::ReferenceSpec;
 use vscpid_sim::scenario::ControllerSpec;
 use vscpid_sim::{Scenario, ScenarioError};
@@ -159,9 +160,8 @@ impl FmuConfig {
                 (Some(base), true) => base.join(p),
                 _ => p.to_path_buf(),
             };
-            let bytes = std::fs::read(&full).map_err(|e| {
-                FmuError::Resources(format!("reading the CSV reference {}: {e}", full.display()))
-            })?;
+            let bytes = input::read(&full, Limit::TABLE, "CSV reference")
+                .map_err(|e| FmuError::Resources(format!("reference.path: {e}")))?;
             reference_csv = Some(bytes);
             scenario.reference = ReferenceSpec::Csv {
                 path: "reference.csv".into(),
@@ -236,10 +236,11 @@ impl FmuConfig {
     /// [`FmuError::Resources`] when a file is missing or malformed or the GUID differs from
     /// `expected_guid`, [`FmuError::Scenario`] for an invalid scenario.
     pub fn from_resources(dir: &Path, expected_guid: Option<&str>) -> Result<Self, FmuError> {
+        // Every resource is read through the bounded reader: a resource replaced by a fifo or
+        // a link to `/dev/zero` is refused at once instead of blocking or filling the host.
         let read = |name: &str| {
-            std::fs::read_to_string(dir.join(name)).map_err(|e| {
-                FmuError::Resources(format!("reading {}: {e}", dir.join(name).display()))
-            })
+            input::read_text(&dir.join(name), Limit::TEXT, "FMU resource")
+                .map_err(|e| FmuError::Resources(e.to_string()))
         };
         let head: ResourceFile = toml::from_str(&read("vscpid.toml")?)
             .map_err(|e| FmuError::Resources(format!("vscpid.toml: {e}")))?;
@@ -250,8 +251,8 @@ impl FmuConfig {
         scenario.validate()?;
         let reference_csv = match &scenario.reference {
             ReferenceSpec::Csv { .. } => Some(
-                std::fs::read(dir.join("reference.csv"))
-                    .map_err(|e| FmuError::Resources(format!("reading reference.csv: {e}")))?,
+                input::read(&dir.join("reference.csv"), Limit::TABLE, "FMU resource")
+                    .map_err(|e| FmuError::Resources(e.to_string()))?,
             ),
             _ => None,
         };

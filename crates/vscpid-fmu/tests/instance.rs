@@ -367,3 +367,56 @@ fn serialized_states_restore_bit_identical_instances() {
         assert!(Instance::deserialize(&config, &table, &bytes).is_err());
     }
 }
+
+/// The resources an FMU reads at instantiation are bounded like every input: a
+/// `scenario.toml` or `reference.csv` replaced by a link to `/dev/zero` or by a fifo is
+/// refused at once, naming the file (instantiation neither blocks nor grows the host).
+#[cfg(unix)]
+#[test]
+fn resources_replaced_by_devices_or_fifos_are_refused_at_once() {
+    use vscpid_sim::reference::ReferenceSpec;
+    let t = tempfile::tempdir().unwrap();
+    let csv = t.path().join("move.csv");
+    std::fs::write(&csv, "time_s,position_m\n0,0\n0.5,0.01\n1,0\n").unwrap();
+    let mut s = scenario(PlantModelKind::Paper, 0.01);
+    s.reference = ReferenceSpec::Csv {
+        path: csv.display().to_string(),
+    };
+    let config = FmuConfig::new(&s, Part::Loop, None).unwrap();
+    let resources = |name: &str| {
+        let dir = t.path().join(name);
+        std::fs::create_dir_all(&dir).unwrap();
+        for (file, bytes) in config.resource_files() {
+            std::fs::write(dir.join(file), bytes).unwrap();
+        }
+        dir
+    };
+    let intact = resources("intact");
+    assert!(FmuConfig::from_resources(&intact, None).is_ok());
+    let start = std::time::Instant::now();
+    for file in ["scenario.toml", "reference.csv"] {
+        for hostile in ["zero", "fifo"] {
+            let dir = resources(&format!("{file}-{hostile}"));
+            let path = dir.join(file);
+            std::fs::remove_file(&path).unwrap();
+            if hostile == "zero" {
+                std::os::unix::fs::symlink("/dev/zero", &path).unwrap();
+            } else {
+                assert!(std::process::Command::new("mkfifo")
+                    .arg(&path)
+                    .status()
+                    .unwrap()
+                    .success());
+            }
+            let e = FmuConfig::from_resources(&dir, None)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&path.display().to_string()),
+                "{file} {hostile}: {e}"
+            );
+            assert!(e.contains("not a regular file"), "{file} {hostile}: {e}");
+        }
+    }
+    assert!(start.elapsed() < std::time::Duration::from_secs(10));
+}

@@ -18,6 +18,8 @@
 //! * [`input`]: every file vscpid reads (scenario, CSV reference, shard files, FMU resources)
 //!   must be a regular file within a size limit; fifos and devices are refused before they are
 //!   opened, and the errors name the file without quoting it.
+//! * [`escape`]: the user's names in the Markdown and HTML files shown as text, never as
+//!   markup.
 //!
 //! ```
 //! use vscpid_output::{begin, write_bytes, Inputs, Manifest};
@@ -38,6 +40,7 @@
 
 pub mod atomic;
 mod error;
+pub mod escape;
 pub mod folder;
 pub mod input;
 

@@ -90,7 +90,7 @@ pub enum ScenarioError {
         source: ConfigError,
     },
     /// The reference table could not be read.
-    #[error("reference ({path}): {source}")]
+    #[error("reference.path ({path}): {source}")]
     Table {
         /// The CSV path.
         path: String,

@@ -71,6 +71,10 @@ pub enum StudyError {
     /// error, with its message.
     #[error(transparent)]
     Output(#[from] vscpid_output::OutputError),
+    /// A file the study reads (a shard's `study.toml`, `scenario.toml` or `runs.csv`, a CSV
+    /// reference) is not a regular file within its size limit, or cannot be read.
+    #[error(transparent)]
+    Input(#[from] vscpid_output::InputError),
     /// Plotting failed.
     #[error("plot {path}: {message}")]
     Plot {

@@ -15,9 +15,10 @@
 //! a subfolder of the reproduction's folder).
 
 use std::collections::BTreeMap;
-use std::fs::{self, File};
+use std::fs;
 use std::path::{Path, PathBuf};
 
+use vscpid_output::input::{self, Limit};
 use vscpid_output::{write_bytes, AtomicFile, Inputs, OutputDir, MANIFEST};
 
 use crate::exec::{execute, Evaluator};
@@ -189,13 +190,19 @@ fn finish_folder(
     Ok(summary)
 }
 
+/// A study folder's text file (`study.toml`, `scenario.toml`): a regular file of at most 1 MiB.
 fn read_text(path: &Path) -> Result<String, StudyError> {
-    fs::read_to_string(path).map_err(|e| StudyError::io("cannot read", path, e))
+    Ok(input::read_text(path, Limit::TEXT, "study file")?)
+}
+
+/// A study folder's `runs.csv`, streamed: a regular file within [`Limit::RUNS`].
+pub(crate) fn open_runs(path: &Path) -> Result<input::BoundedReader, StudyError> {
+    Ok(input::open(path, Limit::RUNS, "runs file")?)
 }
 
 /// Reads the first line of `runs.csv` as a header.
 fn read_header(path: &Path) -> Result<Vec<String>, StudyError> {
-    let f = File::open(path).map_err(|e| StudyError::io("cannot read", path, e))?;
+    let f = open_runs(path)?;
     let mut r = csv::ReaderBuilder::new().has_headers(true).from_reader(f);
     let h = r.headers().map_err(|e| StudyError::Runs {
         path: path.to_path_buf(),
@@ -395,7 +402,7 @@ impl MergePlan {
         let mut w = RunsWriter::new(AtomicFile::create(&runs_path)?, &runs_path, h, metrics_n)?;
         for (dir, m) in shards.values() {
             let p = dir.join("runs.csv");
-            let f = File::open(&p).map_err(|e| StudyError::io("cannot read", &p, e))?;
+            let f = open_runs(&p)?;
             read_runs(
                 std::io::BufReader::new(f),
                 &p,

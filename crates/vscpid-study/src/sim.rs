@@ -532,7 +532,8 @@ pub fn parse_study_scenario(
     // What the runs read belongs to the study's identity: a CSV reference's contents (edited
     // between shards, `merge` must refuse the mix) enter the canonical text and so the hash.
     if let Some(path) = sc.reference.csv_path(sc.base_dir.as_deref()) {
-        let bytes = std::fs::read(&path).map_err(|e| StudyError::io("cannot read", &path, e))?;
+        let bytes =
+            vscpid_output::input::read(&path, vscpid_output::input::Limit::TABLE, "CSV reference")?;
         canonical.push_str(&format!(
             "\n# reference CSV contents: {} bytes, FNV-1a {}\n",
             bytes.len(),

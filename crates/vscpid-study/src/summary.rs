@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use vscpid_output::escape::markdown as md;
 use vscpid_sim::outcome::{parse_reason, FailureReason};
 
 use crate::manifest::Manifest;
@@ -181,7 +182,7 @@ impl Summary {
         manifest: &Manifest,
         header: &[String],
     ) -> Result<Self, StudyError> {
-        let file = std::fs::File::open(path).map_err(|e| StudyError::io("cannot read", path, e))?;
+        let file = crate::output::open_runs(path)?;
         let nc = manifest.controllers.len();
         let nm = manifest.metrics.len();
         // Column of each (controller, metric).
@@ -449,7 +450,7 @@ impl Summary {
         if !failed.is_empty() {
             s.push_str("**Failed runs** (a failed run enters no mean, percentile or test and loses every comparison):\n\n");
             for l in failed {
-                let _ = writeln!(s, "- {l}");
+                let _ = writeln!(s, "- {}", md(&l));
             }
             s.push('\n');
         }
@@ -461,7 +462,7 @@ impl Summary {
                 let _ = writeln!(
                     s,
                     "| {} | {} | {} | {} | {} | {} | {} ({}) | {} |",
-                    st.controller,
+                    md(&st.controller),
                     g(st.mean),
                     g(st.std),
                     g(st.p05),
@@ -480,8 +481,8 @@ impl Summary {
                     let _ = writeln!(
                         s,
                         "| {} vs {} | {} | {} | {} | {:.3} | {} | {} |",
-                        p.a,
-                        p.b,
+                        md(&p.a),
+                        md(&p.b),
                         p.wins.a_wins,
                         p.wins.ties,
                         p.wins.b_wins,
@@ -499,7 +500,7 @@ impl Summary {
     /// `summary.md`.
     pub fn to_markdown(&self, title: &str, manifest: &Manifest) -> String {
         let mut s = String::new();
-        let _ = writeln!(s, "# {title}\n");
+        let _ = writeln!(s, "# {}\n", md(title));
         let _ = writeln!(
             s,
             "Scenario `{}`, seed {}, runs {}..{} of {} (shard {}). Every controller ran on the same samples; \

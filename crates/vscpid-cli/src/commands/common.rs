@@ -32,12 +32,15 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
         });
     }
     Scenario::from_toml_file(path).with_context(|| {
-        // Only a regular file within the scenario size limit is read again (never a device).
-        let study = std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= 1 << 20)
-            && std::fs::read_to_string(path)
-                .ok()
-                .and_then(|text| text.parse::<toml::Table>().ok())
-                .is_some_and(|table| table.contains_key("montecarlo"));
+        // Read again through the same bounded reader (never a device).
+        let study = vscpid_output::input::read_text(
+            path,
+            vscpid_output::input::Limit::TEXT,
+            "scenario file",
+        )
+        .ok()
+        .and_then(|text| text.parse::<toml::Table>().ok())
+        .is_some_and(|table| table.contains_key("montecarlo"));
         if study {
             format!(
                 "invalid scenario file {}: it is a Monte Carlo study file (a `[montecarlo]` \

@@ -64,8 +64,8 @@ pub fn load_study(path: &Path) -> Result<StudyScenario> {
             None,
         )?);
     }
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read scenario {}", path.display()))?;
+    let text =
+        vscpid_output::input::read_text(path, vscpid_output::input::Limit::TEXT, "scenario file")?;
     Ok(parse_study_scenario(
         &text,
         &path.display().to_string(),

@@ -113,10 +113,8 @@ pub struct Args {
 
 /// The scenario and its plant spread.
 fn load(path: &Path, fit_csv: Option<&Path>) -> Result<(Scenario, PlantSpread)> {
-    let is_study = path.is_file()
-        && std::fs::metadata(path)
-            .is_ok_and(|m| m.len() <= vscpid_sim::scenario::MAX_SCENARIO_FILE_BYTES)
-        && std::fs::read_to_string(path)
+    let is_study =
+        vscpid_output::input::read_text(path, vscpid_output::input::Limit::TEXT, "scenario file")
             .ok()
             .and_then(|t| t.parse::<toml::Table>().ok())
             .is_some_and(|t| t.contains_key("montecarlo"));
