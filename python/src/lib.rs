@@ -6,6 +6,7 @@
 mod control;
 mod errors;
 mod identify;
+mod interrupt;
 mod paper;
 mod plant;
 mod run;
@@ -30,6 +31,7 @@ fn _vscpid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plant::PyTwoChamberModel>()?;
     m.add_function(wrap_pyfunction!(study::robustness_study_toml, m)?)?;
     m.add_function(wrap_pyfunction!(study::montecarlo_into, m)?)?;
+    m.add_function(wrap_pyfunction!(study::read_scenario_file, m)?)?;
     m.add_function(wrap_pyfunction!(study::merge, m)?)?;
     m.add_function(wrap_pyfunction!(paper::stability, m)?)?;
     m.add_function(wrap_pyfunction!(paper::reproduce_paper, m)?)?;

@@ -1,9 +1,12 @@
 //! `vscpid.run`: every controller of a scenario, with every column of the simulator's CSV.
 
+use std::sync::atomic::AtomicBool;
+
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use vscpid_sim::metric_table::METRIC_COLUMNS;
+use vscpid_sim::observer::MAX_RECORDED_SAMPLES;
 use vscpid_sim::{run_classified, ColumnRecorder, MetricNeeds, RunSummary, Scenario};
 
 use crate::errors::{runtime_error, value_error};
@@ -42,11 +45,17 @@ struct RunData {
     columns: Vec<Vec<f64>>,
 }
 
-fn run_one(scenario: &Scenario, index: usize) -> Result<RunData, String> {
+fn run_one(scenario: &Scenario, index: usize, stop: &AtomicBool) -> Result<RunData, String> {
     // The columns of `vscpid run`'s CSV, as numbers (no decimal round trip).
     let mut sink = ColumnRecorder::default();
-    let run = run_classified(scenario, index, MetricNeeds::ALL, &mut [&mut sink])
-        .map_err(|e| e.to_string())?;
+    let mut stop = crate::interrupt::StopObserver(stop);
+    let run = run_classified(
+        scenario,
+        index,
+        MetricNeeds::ALL,
+        &mut [&mut sink, &mut stop],
+    )
+    .map_err(|e| e.to_string())?;
     // The `status` column of `metrics.csv`.
     let status = run.outcome.status();
     Ok(RunData {
@@ -65,12 +74,24 @@ fn run_one(scenario: &Scenario, index: usize) -> Result<RunData, String> {
 #[pyfunction]
 pub fn run_scenario<'py>(py: Python<'py>, scenario: &PyScenario) -> PyResult<Bound<'py, PyList>> {
     let s = scenario.inner.clone();
-    let results: Vec<Result<RunData, String>> = py.detach(|| {
+    // The CLI's guard of its per-sample CSVs: the columns of a longer run would not fit in
+    // memory on an ordinary machine (a 1-hour run at 10 kHz: 36 million rows).
+    let samples = s.run_config().samples();
+    if samples > MAX_RECORDED_SAMPLES {
+        return Err(value_error(format!(
+            "scenario `{}` would record {samples} samples per controller (duration_s * \
+             sample.rate_hz), above the limit of {MAX_RECORDED_SAMPLES}: shorten duration_s or \
+             lower sample.rate_hz (or run it with the CLI's `vscpid run --csv-every N`)",
+            s.name
+        )));
+    }
+    // Ctrl-C stops every run within 1024 samples and raises KeyboardInterrupt.
+    let results: Vec<Result<RunData, String>> = crate::interrupt::run(py, |stop| {
         std::thread::scope(|scope| {
             let handles: Vec<_> = (0..s.controllers.len())
                 .map(|i| {
                     let s = &s;
-                    scope.spawn(move || run_one(s, i))
+                    scope.spawn(move || run_one(s, i, stop))
                 })
                 .collect();
             handles
@@ -81,7 +102,7 @@ pub fn run_scenario<'py>(py: Python<'py>, scenario: &PyScenario) -> PyResult<Bou
                 })
                 .collect()
         })
-    });
+    })?;
     let out = PyList::empty(py);
     for r in results {
         let r = r.map_err(|e| {

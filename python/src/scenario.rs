@@ -30,8 +30,58 @@ pub fn parse_toml(text: &str) -> PyResult<Scenario> {
     Scenario::from_toml_str(text).map_err(value_error)
 }
 
-/// A Python value (dicts, lists, str, int, float, bool) as a TOML value, through serde.
+/// The deepest nesting of dicts and lists a scenario dict may have: a scenario is four levels
+/// deep (`plant.twochamber.valve_dynamics.kind`); the limit keeps a dict that contains itself,
+/// or one nested thousands deep, from exhausting the converter's stack.
+pub const MAX_DICT_DEPTH: usize = 32;
+
+/// Refuses a value nested deeper than [`MAX_DICT_DEPTH`] (a dict containing itself is
+/// infinitely deep), naming the key path where the limit was passed. Iterative: the check
+/// itself cannot overflow the stack.
+fn check_depth(d: &Bound<'_, PyAny>) -> PyResult<()> {
+    use pyo3::types::{PyList as List, PyTuple as Tuple};
+    let mut stack: Vec<(Bound<'_, PyAny>, usize, String)> = vec![(d.clone(), 0, String::new())];
+    while let Some((v, depth, path)) = stack.pop() {
+        let children: Vec<(Bound<'_, PyAny>, String)> = if let Ok(m) = v.cast::<PyDict>() {
+            m.iter()
+                .map(|(k, x)| {
+                    let key = k.str().map(|s| s.to_string()).unwrap_or_default();
+                    let p = if path.is_empty() {
+                        key
+                    } else {
+                        format!("{path}.{key}")
+                    };
+                    (x, p)
+                })
+                .collect()
+        } else if let Ok(l) = v.cast::<List>() {
+            l.iter()
+                .enumerate()
+                .map(|(i, x)| (x, format!("{path}[{i}]")))
+                .collect()
+        } else if let Ok(t) = v.cast::<Tuple>() {
+            t.iter()
+                .enumerate()
+                .map(|(i, x)| (x, format!("{path}[{i}]")))
+                .collect()
+        } else {
+            continue;
+        };
+        if depth >= MAX_DICT_DEPTH && !children.is_empty() {
+            return Err(value_error(format!(
+                "the scenario dict is nested deeper than {MAX_DICT_DEPTH} levels at `{path}` \
+                 (a scenario is 4 levels deep; does the dict contain itself?)"
+            )));
+        }
+        stack.extend(children.into_iter().map(|(x, p)| (x, depth + 1, p)));
+    }
+    Ok(())
+}
+
+/// A Python value (dicts, lists, str, int, float, bool) as a TOML value, through serde; nested
+/// at most [`MAX_DICT_DEPTH`] deep.
 pub fn dict_to_value(d: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    check_depth(d)?;
     pythonize::depythonize(d).map_err(value_error)
 }
 

@@ -8,6 +8,14 @@ use vscpid_study::{run_study, Shard};
 
 use crate::errors::{study_error, value_error};
 
+/// The text of a study scenario file, read as every vscpid input is (a regular file of at most
+/// 1 MiB: a fifo or `/dev/zero` is refused at once); `ValueError` naming the file otherwise.
+#[pyfunction]
+pub fn read_scenario_file(path: PathBuf) -> PyResult<String> {
+    vscpid_output::input::read_text(&path, vscpid_output::input::Limit::TEXT, "scenario file")
+        .map_err(value_error)
+}
+
 /// The text of the built-in `robustness` study scenario (the CLI's `vscpid montecarlo
 /// robustness`): `paper-dynamic` on the two-chamber model with its `[montecarlo]` section.
 #[pyfunction]
@@ -45,8 +53,14 @@ pub fn montecarlo_into(
     let options = study
         .run_options(runs, seed, threads, shard)
         .map_err(value_error)?;
-    py.detach(|| {
+    // Ctrl-C stops the study within one group of runs (KeyboardInterrupt; the folder's
+    // manifest stays `complete = false` and no temporary is left).
+    crate::interrupt::run(py, |stop| {
         let ev = SimEvaluator::new(study.scenario.clone(), &study.montecarlo, options.seed)?;
+        let ev = crate::interrupt::StopEvaluator {
+            inner: &ev,
+            flag: stop,
+        };
         run_study(
             &out_dir,
             &study.canonical,
@@ -56,7 +70,7 @@ pub fn montecarlo_into(
             &|_| {},
         )
         .map(|_| shard.range(options.runs))
-    })
+    })?
     .map_err(study_error)
 }
 

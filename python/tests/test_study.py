@@ -118,7 +118,7 @@ def test_bad_study_settings_name_them(small_study, kwargs, needle):
 
 
 def test_bad_study_inputs(tmp_path):
-    with pytest.raises(ValueError, match="cannot read scenario"):
+    with pytest.raises(ValueError, match="cannot read the scenario file .*missing.toml"):
         vscpid.montecarlo(tmp_path / "missing.toml", runs=1)
     with pytest.raises(ValueError, match="goes with a Scenario"):
         vscpid.montecarlo("robustness", runs=1, montecarlo={})

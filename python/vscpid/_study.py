@@ -31,10 +31,8 @@ def _study_text(
     path = Path(os.fspath(scenario))
     if not path.exists() and str(scenario) == "robustness":
         return _vscpid.robustness_study_toml(), "robustness", None
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ValueError(f"cannot read scenario {path}: {e}") from e
+    # The library's bounded reader: a regular file of at most 1 MiB (never a fifo or a device).
+    text = _vscpid.read_scenario_file(os.fspath(path))
     return text, str(path), str(path.parent)
 
 

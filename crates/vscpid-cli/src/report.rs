@@ -311,7 +311,8 @@ mod tests {
     #[test]
     fn markdown_has_tables_and_links() {
         let md = sample().to_markdown();
-        assert!(md.starts_with("# T <1>"));
+        // Plain text: markup in it is shown, not rendered.
+        assert!(md.starts_with("# T &lt;1&gt;"));
         assert!(md.contains("| run | rmse [mm] |"));
         assert!(md.contains("pid\\|x"));
         assert!(md.contains("![Fig](fig.svg)"));
@@ -356,7 +357,7 @@ mod tests {
         assert!(md.contains("| 3. faster | partly |"));
         assert!(md.contains("Verdict: partly (1 of 2 checks pass)."));
         assert!(md.contains("Rule: RULE"));
-        assert!(md.contains("[FAIL] c 3 not < d 2"));
+        assert!(md.contains("[FAIL] c 3 not &lt; d 2"), "{md}");
         assert!(md.contains("Note: PID diverged"));
         let html = r.to_html();
         assert!(html.contains("<td class=\"partly\">partly</td>"));

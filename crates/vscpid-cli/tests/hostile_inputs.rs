@@ -245,14 +245,15 @@ fn unknown_keys_in_every_variant_are_errors() {
             "kind = \"ideal\"",
             "kind = \"ideal\"\nposition_noise_std_m = 1e-6",
             &[
-                "line 75, column 1 (`[sensing]`): unknown field `position_noise_std_m`",
+                "sensing.position_noise_std_m (line 77, column 1): unknown field \
+                 `position_noise_std_m`",
                 "expected `delay_samples` or `acceleration`",
             ][..],
         ),
         (
             "kind = \"ideal\"",
             "knd = \"ideal\"",
-            &["line 75, column 1 (`[sensing]`): missing field `kind`"][..],
+            &["sensing (line 75, column 1): missing field `kind`"][..],
         ),
         (
             "kind = \"second_order\"",

@@ -351,7 +351,7 @@ fn names_that_are_markup_are_escaped_in_reports() {
         "{prose}"
     );
     assert!(
-        prose.contains("\\[x\\](javascript:alert(2)) &lt;img src=x&gt;"),
+        prose.contains("[x\\](javascript:alert(2)) &lt;img src=x&gt;"),
         "{prose}"
     );
     assert!(

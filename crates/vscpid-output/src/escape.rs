@@ -17,21 +17,25 @@ pub fn html(s: &str) -> String {
     out
 }
 
-/// `s` as Markdown text on one line: HTML's `&`, `<`, `>` as entities (raw HTML is passed
-/// through by Markdown renderers); the characters that open emphasis, code, links, table cells
-/// and headings (`\ * _ ` [ ] | #`) backslash-escaped (CommonMark §2.4); line breaks as spaces,
-/// so that the text cannot start a block of its own.
+/// `s` as Markdown text on one line, shown as written and unable to inject anything: HTML's
+/// `&`, `<`, `>` as entities (Markdown renderers pass raw HTML through); `\`, `` ` `` and `|`
+/// backslash-escaped (CommonMark §2.4: no escape, code span or table cell of the text's own);
+/// `]` escaped where a link, an image or a link definition would start (`](`, `][`, `]:`), so
+/// the text never links anywhere; line breaks as spaces, so it cannot start a block of its own.
+/// Emphasis characters are left alone: they can change how a name looks, not what the page does.
 pub fn markdown(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
+    let mut chars = s.chars().peekable();
+    while let Some(c) = chars.next() {
         match c {
             '&' => out.push_str("&amp;"),
             '<' => out.push_str("&lt;"),
             '>' => out.push_str("&gt;"),
-            '\\' | '*' | '_' | '`' | '[' | ']' | '|' | '#' => {
+            '\\' | '`' | '|' => {
                 out.push('\\');
                 out.push(c);
             }
+            ']' if matches!(chars.peek(), Some('(' | '[' | ':')) => out.push_str("\\]"),
             '\n' | '\r' => out.push(' '),
             _ => out.push(c),
         }
@@ -66,9 +70,10 @@ mod tests {
             "&lt;script&gt;alert(&quot;x&quot;)&lt;/script&gt; &amp; co"
         );
         assert_eq!(
-            markdown("<b>PID</b> [x](javascript:1) *a*_b_ | `c` #\n- item"),
-            "&lt;b&gt;PID&lt;/b&gt; \\[x\\](javascript:1) \\*a\\*\\_b\\_ \\| \\`c\\` \\#  - item"
+            markdown("<b>PID</b> [x](javascript:1) [y]: u ![i][r] | `c`\n- item"),
+            "&lt;b&gt;PID&lt;/b&gt; [x\\](javascript:1) [y\\]: u ![i\\][r] \\| \\`c\\` - item"
         );
+        assert_eq!(markdown("rmse [mm] of a_b *c*"), "rmse [mm] of a_b *c*");
         assert_eq!(markdown("PID 1"), "PID 1");
         assert_eq!(markdown_fence("a ``` b ```` c"), "`````");
         assert_eq!(markdown_fence("none"), "```");

@@ -234,6 +234,12 @@ pub enum SimError {
     /// The scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
+    /// An observer asked the run to stop ([`crate::Observer::interrupted`]).
+    #[error("the run was interrupted at t = {time_s} s")]
+    Interrupted {
+        /// The instant of the last sample taken (s).
+        time_s: f64,
+    },
     /// A [`crate::Simulation`] was stepped after its last sample or after a failed step.
     #[error("the simulation has ended (last sample at t = {final_time_s} s)")]
     Finished {

@@ -133,7 +133,22 @@ pub trait Observer {
     fn on_sample(&mut self, sample: &SampleRecord);
     /// Called once after the last sample of a successful run.
     fn finish(&mut self) {}
+    /// Whether the run should stop: [`crate::drive`] asks every
+    /// [`INTERRUPT_CHECK_SAMPLES`] samples and ends the run with [`crate::SimError::Interrupted`]
+    /// when an observer says so (a front end's Ctrl-C). Never, by default.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
+
+/// The most samples a run records per controller by default, in the CLI's per-sample CSVs
+/// (`--csv-every`, `--no-csv-limit`) and in Python's `vscpid.run`: 10 million (a 1-hour run at
+/// 2.8 kHz; about 3.3 GB of CSV). [`crate::RunConfig::samples`]
+/// counts a scenario's; the front ends check it before anything runs.
+pub const MAX_RECORDED_SAMPLES: u64 = 10_000_000;
+
+/// How often (in controller samples) [`crate::drive`] asks its observers whether to stop.
+pub const INTERRUPT_CHECK_SAMPLES: u64 = 1024;
 
 /// Keeps every sample in memory (for plots).
 #[derive(Clone, Debug, Default)]
@@ -336,6 +351,10 @@ impl Observer for Fanout<'_, '_> {
         for o in self.rest.iter_mut() {
             o.finish();
         }
+    }
+
+    fn interrupted(&self) -> bool {
+        self.first.interrupted() || self.rest.iter().any(|o| o.interrupted())
     }
 }
 

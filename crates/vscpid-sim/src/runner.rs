@@ -65,6 +65,11 @@ impl RunConfig {
             .max(0.0) as u64
     }
 
+    /// The samples of a run, `t = 0` included: `last_sample() + 1`.
+    pub fn samples(&self) -> u64 {
+        self.last_sample().saturating_add(1)
+    }
+
     pub(crate) fn check(&self) -> Result<(), SimError> {
         let bad = |field, value, allowed| {
             Err(SimError::InvalidConfig {
@@ -195,7 +200,8 @@ where
 /// Steps `sim` to its end, feeding `observers`; [`Observer::finish`] after the last sample.
 ///
 /// # Errors
-/// The first failed step's error.
+/// The first failed step's error; [`SimError::Interrupted`] when an observer asks to stop
+/// ([`Observer::interrupted`]).
 pub fn drive<P, C, const N: usize>(
     sim: &mut Simulation<'_, P, C, N>,
     observers: &mut [&mut dyn Observer],
@@ -208,6 +214,13 @@ where
         let record = sim.step()?;
         for o in observers.iter_mut() {
             o.on_sample(&record);
+        }
+        if record.step % crate::observer::INTERRUPT_CHECK_SAMPLES == 0
+            && observers.iter().any(|o| o.interrupted())
+        {
+            return Err(SimError::Interrupted {
+                time_s: record.time_s,
+            });
         }
     }
     for o in observers.iter_mut() {

@@ -395,3 +395,28 @@ fn scenario_files_are_bounded_regular_and_say_what_they_are() {
     )
     .unwrap();
 }
+
+/// An observer that asks to stop ends a run at the next check with `SimError::Interrupted`,
+/// after a whole number of checks' worth of samples, long before the end.
+#[test]
+fn an_observer_can_interrupt_a_run() {
+    struct StopAt(u64, u64);
+    impl Observer for StopAt {
+        fn on_sample(&mut self, s: &SampleRecord) {
+            self.1 = s.step;
+        }
+        fn interrupted(&self) -> bool {
+            self.1 >= self.0
+        }
+    }
+    let s = short("paper-dynamic");
+    let mut stop = StopAt(1500, 0);
+    let e = run_scenario(&s, 0, &mut [&mut stop]).unwrap_err();
+    let every = vscpid_sim::observer::INTERRUPT_CHECK_SAMPLES;
+    let expected = 1500u64.div_ceil(every) * every;
+    assert_eq!(stop.1, expected, "{e}");
+    let SimError::Interrupted { time_s } = e else {
+        panic!("{e:?}");
+    };
+    assert!((time_s - expected as f64 / s.sample.rate_hz).abs() < 1e-12);
+}

@@ -71,6 +71,10 @@ pub enum StudyError {
     /// error, with its message.
     #[error(transparent)]
     Output(#[from] vscpid_output::OutputError),
+    /// The evaluator asked the study to stop ([`crate::Evaluator::interrupted`]): the runs
+    /// file and the summaries are not written, the folder's manifest stays `complete = false`.
+    #[error("the study was interrupted")]
+    Interrupted,
     /// A file the study reads (a shard's `study.toml`, `scenario.toml` or `runs.csv`, a CSV
     /// reference) is not a regular file within its size limit, or cannot be read.
     #[error(transparent)]

@@ -34,6 +34,12 @@ pub trait Evaluator: Sync {
     fn evaluate_many(&self, samples: &[Sample]) -> Vec<Vec<ControllerOutcome>> {
         samples.iter().map(|s| self.evaluate(s)).collect()
     }
+    /// Whether the study should stop: checked before every group of [`GROUP`] runs, so a front
+    /// end (Python's Ctrl-C) stops a study within one group's time; [`execute`] then returns
+    /// [`StudyError::Interrupted`] and writes nothing more. Never, by default.
+    fn interrupted(&self) -> bool {
+        false
+    }
 }
 
 /// Consecutive runs handed to [`Evaluator::evaluate_many`] at once (one lockstep batch).
@@ -62,6 +68,9 @@ pub fn execute<E: Evaluator + ?Sized, W: Write>(
             indices
                 .par_chunks(GROUP)
                 .flat_map_iter(|group| {
+                    if evaluator.interrupted() {
+                        return Vec::new();
+                    }
                     let samples: Vec<Sample> = group.iter().map(|&i| sampler.sample(i)).collect();
                     let outcomes = evaluator.evaluate_many(&samples);
                     samples
@@ -72,6 +81,9 @@ pub fn execute<E: Evaluator + ?Sized, W: Write>(
                 })
                 .collect()
         });
+        if evaluator.interrupted() {
+            return Err(StudyError::Interrupted);
+        }
         for r in &chunk {
             out.write(r)?;
         }

@@ -518,3 +518,71 @@ fn merge_refuses_an_incomplete_shard() {
     assert!(msg.contains("complete = false"), "{msg}");
     assert!(!t.path().join("out").exists());
 }
+
+/// An evaluator that asks to stop once `after` runs were evaluated.
+struct StopsAfter {
+    after: usize,
+    done: std::sync::atomic::AtomicUsize,
+}
+
+impl Evaluator for StopsAfter {
+    fn controllers(&self) -> Vec<String> {
+        Synthetic.controllers()
+    }
+    fn metrics(&self) -> Vec<String> {
+        Synthetic.metrics()
+    }
+    fn evaluate(&self, s: &Sample) -> Vec<ControllerOutcome> {
+        self.done.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        Synthetic.evaluate(s)
+    }
+    fn interrupted(&self) -> bool {
+        self.done.load(std::sync::atomic::Ordering::SeqCst) >= self.after
+    }
+}
+
+/// A study whose evaluator asks to stop ends within a group or so of runs with
+/// `StudyError::Interrupted`: no runs.csv, no temporaries, a manifest saying complete = false.
+#[test]
+fn an_interrupted_study_stops_early_and_leaves_no_results() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("stopped");
+    let split = split_scenario(SCENARIO, "synthetic.toml").unwrap();
+    let ev = StopsAfter {
+        after: 10,
+        done: Default::default(),
+    };
+    let e = run_study(
+        &d,
+        &split.canonical,
+        split.montecarlo.as_ref().unwrap(),
+        &ev,
+        RunOptions {
+            seed: 1,
+            runs: 100_000,
+            threads: 2,
+            shard: Shard::WHOLE,
+        },
+        &|_| {},
+    )
+    .unwrap_err();
+    assert!(matches!(e, StudyError::Interrupted), "{e}");
+    // Two workers each finish the group they had started: far fewer than one chunk.
+    let done = ev.done.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(
+        done < 10 + 4 * vscpid_study::exec::GROUP,
+        "{done} runs evaluated"
+    );
+    let names: Vec<String> = fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| n == ".vscpid-manifest.toml" || n == ".vscpid-lock"),
+        "{names:?}"
+    );
+    let m = fs::read_to_string(d.join(".vscpid-manifest.toml")).unwrap();
+    assert!(m.contains("complete = false"), "{m}");
+}

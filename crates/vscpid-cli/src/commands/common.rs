@@ -139,9 +139,10 @@ impl Observer for TraceObserver {
     }
 }
 
-/// The most rows a per-sample CSV gets without `--csv-every` or `--no-csv-limit`: 10 million
-/// (about 3.3 GB at ~330 bytes per row; a 1-hour run at 27.8 kHz). Checked before anything runs.
-pub const MAX_CSV_ROWS: u64 = 10_000_000;
+/// The most rows a per-sample CSV gets without `--csv-every` or `--no-csv-limit`: the
+/// library's [`vscpid_sim::observer::MAX_RECORDED_SAMPLES`] (about 3.3 GB at ~330 bytes per
+/// row). Checked before anything runs.
+pub const MAX_CSV_ROWS: u64 = vscpid_sim::observer::MAX_RECORDED_SAMPLES;
 
 /// How the per-sample CSVs are written: every `every`-th sample; `unlimited` lifts
 /// [`MAX_CSV_ROWS`].

@@ -300,7 +300,12 @@ fn span_of(table: &dyn TableLike, path: &[Segment]) -> Option<Range<usize>> {
     };
     let (key, item) = table.get_key_value(first)?;
     if rest.is_empty() {
-        return key.span().or_else(|| item.span());
+        // A `[table]` is located by its header, a key by itself.
+        return if item.is_table() {
+            item.span().or_else(|| key.span())
+        } else {
+            key.span().or_else(|| item.span())
+        };
     }
     span_in_item(item, rest).or_else(|| key.span())
 }
