@@ -3,9 +3,11 @@
 //! one to four at a time — driven through
 //!
 //! * the library's parse and validation ([`Scenario::from_toml_str`], 192 cases), asserting no
-//!   panic, a bounded time per case and either a scenario or a one-line error, and
+//!   panic, a bounded time per case and either a scenario or a one-line error that names a
+//!   mutated key (or the table it lies in), and
 //! * the built binary (`vscpid run`, 12 cases, made short), asserting no panic, a time bound,
-//!   exit code 0 or 1, an `error:` line with one line per cause, and nothing under `--out` but
+//!   exit code 0 or 1, an `error:` line with one line per cause naming the file and a mutated
+//!   key, and nothing under `--out` but
 //!   complete results (a folder whose manifest says `complete = true` and lists exactly its
 //!   files) or, after an error, no temporaries and no manifest claiming completion.
 //!
@@ -152,6 +154,37 @@ fn mutate(mutations: &[Mutation]) -> String {
     toml::to_string(&v).unwrap_or_default()
 }
 
+/// What an error about `mutations` may name: for each mutated path, its own key and every
+/// table or entry on the way to it, written as the messages write key paths (`plant.paper`,
+/// `controllers[1]`, `kp`).
+fn needles(mutations: &[Mutation]) -> Vec<String> {
+    let (_, all) = base();
+    let mut out = Vec::new();
+    for &(_, at, _) in mutations {
+        let path = &all[at % all.len()];
+        let mut text = String::new();
+        for seg in path {
+            match seg {
+                Seg::Key(k) => {
+                    if !text.is_empty() {
+                        text.push('.');
+                    }
+                    text.push_str(k);
+                    out.push(k.clone());
+                }
+                Seg::Index(i) => text.push_str(&format!("[{i}]")),
+            }
+            out.push(text.clone());
+        }
+    }
+    out
+}
+
+/// Whether an error about `mutations` names one of their keys or the tables they lie in.
+fn names_a_mutated_key(message: &str, mutations: &[Mutation]) -> bool {
+    needles(mutations).iter().any(|n| message.contains(n.as_str()))
+}
+
 /// The corpus is the same on every run (a CI failure reproduces locally); change the seed, or
 /// set it from `PROPTEST_RNG_SEED` by hand, to explore other cases.
 const CORPUS_SEED: u64 = 0x5eed_0009;
@@ -174,6 +207,11 @@ proptest! {
         if let Err(e) = r {
             let msg = e.to_string();
             prop_assert!(!msg.is_empty() && !msg.contains('\n'), "{m:?}: {msg}");
+            prop_assert!(
+                names_a_mutated_key(&msg, &m),
+                "{m:?}: the error names none of {:?}: {msg}",
+                needles(&m)
+            );
         }
     }
 }
@@ -250,6 +288,13 @@ proptest! {
                 "{m:?}: not one line per cause: {stderr}"
             );
             prop_assert!(!manifest.contains("complete = true"), "{m:?}: {manifest}");
+            // The error names the file, and the key (or its table) that was mutated.
+            prop_assert!(stderr.contains("case.toml"), "{m:?}: the file is not named: {stderr}");
+            prop_assert!(
+                names_a_mutated_key(&stderr, &m),
+                "{m:?}: the error names none of {:?}: {stderr}",
+                needles(&m)
+            );
             if out.is_dir() {
                 let mut present = Vec::new();
                 files_under(&out, "", &mut present);
