@@ -289,10 +289,12 @@ pub fn identify_records<'py>(
         .num_threads(threads)
         .build()
         .map_err(runtime_error)?;
-    let s = &scenario.inner;
-    let id = py
-        .detach(|| pool.install(|| identify(s, &fit_records, &val_records, &options, &|_| {})))
-        .map_err(identify_error)?;
+    let s = scenario.inner.clone();
+    // Ctrl-C raises KeyboardInterrupt at once (the fit ends in the background).
+    let id = crate::interrupt::run_detached(py, move || {
+        pool.install(|| identify(&s, &fit_records, &val_records, &options, &|_| {}))
+    })?
+    .map_err(identify_error)?;
     result_dict(py, id)
 }
 

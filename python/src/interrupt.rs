@@ -52,6 +52,36 @@ pub fn run<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> T + Send) 
     result.map_err(|_| runtime_error("internal: the worker thread panicked"))
 }
 
+/// Runs `work` on a thread of its own, the GIL released, for the library calls without a stop
+/// hook (identification, tuning): on Ctrl-C the call raises `KeyboardInterrupt` at once and
+/// the work finishes in the background, its result dropped (these calls write no files).
+///
+/// # Errors
+/// The signal handler's exception; a `RuntimeError` when `work` panicked.
+pub fn run_detached<T: Send + 'static>(
+    py: Python<'_>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (send, receive) = std::sync::mpsc::channel();
+    std::thread::Builder::new()
+        .name("vscpid-call".into())
+        .spawn(move || {
+            let _ = send.send(work());
+        })
+        .map_err(runtime_error)?;
+    py.detach(move || loop {
+        match receive.recv_timeout(POLL) {
+            Ok(out) => return Ok(out),
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(runtime_error("internal: the worker thread panicked"))
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                Python::attach(|py| py.check_signals())?;
+            }
+        }
+    })
+}
+
 /// A `vscpid_sim` observer that asks the run to stop once `flag` is set.
 pub struct StopObserver<'a>(pub &'a AtomicBool);
 

@@ -181,9 +181,11 @@ pub fn tune_controller<'py>(
         .num_threads(threads)
         .build()
         .map_err(runtime_error)?;
-    let r = py
-        .detach(|| pool.install(|| tune(&base, &spread, &options, Some(&theorem1), &|_| {})))
-        .map_err(tune_error)?;
+    // Ctrl-C raises KeyboardInterrupt at once (the tuning ends in the background).
+    let r = crate::interrupt::run_detached(py, move || {
+        pool.install(|| tune(&base, &spread, &options, Some(&theorem1), &|_| {}))
+    })?
+    .map_err(tune_error)?;
     let d = PyDict::new(py);
     d.set_item("controller", &r.keys.controller_name)?;
     d.set_item(

@@ -141,3 +141,21 @@ def test_ctrl_c_stops_a_long_run_within_seconds():
     )
     assert "KeyboardInterrupt" in out
     assert took < 5, f"{took:.1f} s after SIGINT"
+
+
+def test_ctrl_c_ends_a_long_tune_at_once():
+    """Tuning has no stop hook of its own: the call raises KeyboardInterrupt at once and the
+    tuning ends in the background (it writes no files)."""
+    took, out = interrupted(
+        """
+        import vscpid
+        s = vscpid.Scenario.builtin("paper-dynamic")
+        print("started", flush=True)
+        try:
+            vscpid.tune(s, ["kp", "kd"], controller="PID", plants=64, evaluations=2000)
+        except KeyboardInterrupt:
+            print("KeyboardInterrupt")
+        """
+    )
+    assert "KeyboardInterrupt" in out
+    assert took < 5, f"{took:.1f} s after SIGINT"
