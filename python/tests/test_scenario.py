@@ -76,7 +76,7 @@ def test_from_file_resolves_csv_references_against_its_folder(tmp_path):
     # Collinear knots: the natural cubic spline is the straight line 0.01 t (by hand).
     np.testing.assert_allclose(r["position_m"], [0.0, 0.005, 0.015], rtol=0, atol=1e-15)
     np.testing.assert_allclose(r["velocity_m_s"][1:], [0.01, 0.01], rtol=0, atol=1e-15)
-    with pytest.raises(ValueError, match="reading"):
+    with pytest.raises(ValueError, match="cannot read the scenario file .*missing.toml: No such file"):
         vscpid.Scenario.from_file(tmp_path / "missing.toml")
 
 
