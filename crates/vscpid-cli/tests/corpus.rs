@@ -182,7 +182,9 @@ fn needles(mutations: &[Mutation]) -> Vec<String> {
 
 /// Whether an error about `mutations` names one of their keys or the tables they lie in.
 fn names_a_mutated_key(message: &str, mutations: &[Mutation]) -> bool {
-    needles(mutations).iter().any(|n| message.contains(n.as_str()))
+    needles(mutations)
+        .iter()
+        .any(|n| message.contains(n.as_str()))
 }
 
 /// The corpus is the same on every run (a CI failure reproduces locally); change the seed, or
