@@ -652,9 +652,10 @@ mod tests {
                     mass = { distribution = \"uniform\", low = 0.9, high = 1.1 }\n\
                     [[controllers]]\nkind = \"pid\"\nkpp = 1.0\n";
         let e = parse_study_scenario(text, "x.toml", None).unwrap_err();
+        // The key's own line (8), not its table's header.
         assert!(
             e.to_string()
-                .contains("line 6, column 1 (`[[controllers]]`): unknown field `kpp`"),
+                .contains("controllers[0].kpp (line 8, column 1): unknown field `kpp`"),
             "{e}"
         );
     }
