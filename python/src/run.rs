@@ -1,9 +1,12 @@
 //! `vscpid.run`: every controller of a scenario, with every column of the simulator's CSV.
 
+use std::sync::atomic::AtomicBool;
+
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use vscpid_sim::metric_table::METRIC_COLUMNS;
+use vscpid_sim::observer::MAX_RECORDED_SAMPLES;
 use vscpid_sim::{ColumnRecorder, MetricNeeds, PreparedScenario, RunSummary, SimError};
 
 use crate::errors::{runtime_error, value_error};
@@ -42,10 +45,15 @@ struct RunData {
     columns: Vec<Vec<f64>>,
 }
 
-fn run_one(prepared: &PreparedScenario, index: usize) -> Result<RunData, SimError> {
+fn run_one(
+    prepared: &PreparedScenario,
+    index: usize,
+    stop: &AtomicBool,
+) -> Result<RunData, SimError> {
     // The columns of `vscpid run`'s CSV, as numbers (no decimal round trip).
     let mut sink = ColumnRecorder::default();
-    let run = prepared.run_classified(index, MetricNeeds::ALL, &mut [&mut sink])?;
+    let mut stop = crate::interrupt::StopObserver(stop);
+    let run = prepared.run_classified(index, MetricNeeds::ALL, &mut [&mut sink, &mut stop])?;
     Ok(RunData {
         name: prepared.scenario().controllers[index].name(),
         // The `status` column of `metrics.csv`.
@@ -63,10 +71,25 @@ fn run_one(prepared: &PreparedScenario, index: usize) -> Result<RunData, SimErro
 #[pyfunction]
 pub fn run_scenario<'py>(py: Python<'py>, scenario: &PyScenario) -> PyResult<Bound<'py, PyList>> {
     let s = &scenario.inner;
-    let results: Result<Vec<RunData>, SimError> = py.detach(|| {
+    // The CLI's guard of its per-sample CSVs: the columns of a longer run would not fit in
+    // memory on an ordinary machine (a 1-hour run at 10 kHz: 36 million rows).
+    let samples = s.run_config().samples();
+    if samples > MAX_RECORDED_SAMPLES {
+        return Err(value_error(format!(
+            "scenario `{}` would record {samples} samples per controller (duration_s * \
+             sample.rate_hz), above the limit of {MAX_RECORDED_SAMPLES}: shorten duration_s or \
+             lower sample.rate_hz (or run it with the CLI's `vscpid run --csv-every N`)",
+            s.name
+        )));
+    }
+    // Ctrl-C stops every run within 1024 samples and raises KeyboardInterrupt.
+    let results: Result<Vec<RunData>, SimError> = crate::interrupt::run(py, |stop| {
         let prepared = PreparedScenario::new(s)?;
-        prepared.run_all_with(run_one).into_iter().collect()
-    });
+        prepared
+            .run_all_with(|p, i| run_one(p, i, stop))
+            .into_iter()
+            .collect()
+    })?;
     let results = results.map_err(value_error)?;
     let out = PyList::empty(py);
     for r in results {

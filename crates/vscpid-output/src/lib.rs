@@ -1,7 +1,8 @@
 //! # vscpid-output
 //!
 //! The one crash-safe output writer of vscpid: every file the CLI, the study crate and the
-//! Python package write goes through it (see `docs/reliability.md`).
+//! Python package write goes through it (see `docs/reliability.md`); and the one bounded
+//! reader of the files they read.
 //!
 //! * [`AtomicFile`], [`write_bytes`], [`write_with`]: a file is written under a hidden temporary
 //!   name in its final folder and renamed onto its final name once complete; special files and
@@ -14,6 +15,11 @@
 //!   [`OutputDir::finish`] writes it, last; a rerun removes the previous run's files it does
 //!   not rewrite; an advisory lock keeps a second writer out of the folder. See the [`folder`]
 //!   module docs.
+//! * [`input`]: every file vscpid reads (scenario, CSV reference, shard files, FMU resources)
+//!   must be a regular file within a size limit; fifos and devices are refused before they are
+//!   opened, and the errors name the file without quoting it.
+//! * [`escape`]: the user's names in the Markdown and HTML files shown as text, never as
+//!   markup.
 //!
 //! ```
 //! use vscpid_output::{begin, write_bytes, Inputs, Manifest};
@@ -34,7 +40,9 @@
 
 pub mod atomic;
 mod error;
+pub mod escape;
 pub mod folder;
+pub mod input;
 mod ledger;
 
 pub use atomic::{
@@ -43,3 +51,4 @@ pub use atomic::{
 };
 pub use error::OutputError;
 pub use folder::{begin, Input, Inputs, Manifest, OutputDir, FORMAT, LOCK, MANIFEST};
+pub use input::InputError;

@@ -43,6 +43,11 @@ impl RunConfig {
             .max(0.0) as u64
     }
 
+    /// The samples of a run, `t = 0` included: `last_sample() + 1`.
+    pub fn samples(&self) -> u64 {
+        self.last_sample().saturating_add(1)
+    }
+
     pub(crate) fn check(&self) -> Result<(), SimError> {
         let bad = |field, value, allowed| {
             Err(SimError::InvalidConfig {

@@ -88,7 +88,8 @@ where
 /// Steps `sim` to its end, feeding `observers`; [`Observer::finish`] after the last sample.
 ///
 /// # Errors
-/// The first failed step's error.
+/// The first failed step's error; [`SimError::Interrupted`] when an observer asks to stop
+/// ([`Observer::interrupted`]).
 pub fn drive<P, C, const N: usize>(
     sim: &mut Simulation<'_, P, C, N>,
     observers: &mut [&mut dyn Observer],
@@ -101,6 +102,13 @@ where
         let record = sim.step()?;
         for o in observers.iter_mut() {
             o.on_sample(&record);
+        }
+        if record.step % crate::observer::INTERRUPT_CHECK_SAMPLES == 0
+            && observers.iter().any(|o| o.interrupted())
+        {
+            return Err(SimError::Interrupted {
+                time_s: record.time_s,
+            });
         }
     }
     for o in observers.iter_mut() {

@@ -100,7 +100,10 @@ fn a_prepared_scenario_reads_its_csv_reference_once() {
     std::fs::remove_file(&csv).unwrap();
     assert!(matches!(
         run_scenario(&s, 2, &mut []),
-        Err(SimError::Scenario(ScenarioError::Table { .. }))
+        Err(SimError::Scenario(ScenarioError::File {
+            key: "reference.path",
+            ..
+        }))
     ));
     assert_eq!(records(&prepared, 2), before);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -353,7 +356,8 @@ fn scenario_files_are_bounded_regular_and_say_what_they_are() {
     big.resize(MAX_SCENARIO_FILE_BYTES as usize + 1, b'x');
     let p = temp_file("big.toml", &big);
     let e = load_err(&p);
-    assert!(e.contains("1048576-byte (1 MiB) limit"), "{e}");
+    assert!(e.contains("big.toml"), "{e}");
+    assert!(e.contains("larger than the 1 MiB limit"), "{e}");
     // At the limit it is read.
     big.truncate(MAX_SCENARIO_FILE_BYTES as usize);
     let p = temp_file("at-limit.toml", &big);
@@ -390,4 +394,29 @@ fn scenario_files_are_bounded_regular_and_say_what_they_are() {
         std::env::temp_dir().join(format!("vscpid-load-{}", std::process::id())),
     )
     .unwrap();
+}
+
+/// An observer that asks to stop ends a run at the next check with `SimError::Interrupted`,
+/// after a whole number of checks' worth of samples, long before the end.
+#[test]
+fn an_observer_can_interrupt_a_run() {
+    struct StopAt(u64, u64);
+    impl Observer for StopAt {
+        fn on_sample(&mut self, s: &SampleRecord) {
+            self.1 = s.step;
+        }
+        fn interrupted(&self) -> bool {
+            self.1 >= self.0
+        }
+    }
+    let s = short("paper-dynamic");
+    let mut stop = StopAt(1500, 0);
+    let e = run_scenario(&s, 0, &mut [&mut stop]).unwrap_err();
+    let every = vscpid_sim::observer::INTERRUPT_CHECK_SAMPLES;
+    let expected = 1500u64.div_ceil(every) * every;
+    assert_eq!(stop.1, expected, "{e}");
+    let SimError::Interrupted { time_s } = e else {
+        panic!("{e:?}");
+    };
+    assert!((time_s - expected as f64 / s.sample.rate_hz).abs() < 1e-12);
 }

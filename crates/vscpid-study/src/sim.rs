@@ -532,7 +532,8 @@ pub fn parse_study_scenario(
     // What the runs read belongs to the study's identity: a CSV reference's contents (edited
     // between shards, `merge` must refuse the mix) enter the canonical text and so the hash.
     if let Some(path) = sc.reference.csv_path(sc.base_dir.as_deref()) {
-        let bytes = std::fs::read(&path).map_err(|e| StudyError::io("cannot read", &path, e))?;
+        let bytes =
+            vscpid_output::input::read(&path, vscpid_output::input::Limit::TABLE, "CSV reference")?;
         canonical.push_str(&format!(
             "\n# reference CSV contents: {} bytes, FNV-1a {}\n",
             bytes.len(),
@@ -651,9 +652,10 @@ mod tests {
                     mass = { distribution = \"uniform\", low = 0.9, high = 1.1 }\n\
                     [[controllers]]\nkind = \"pid\"\nkpp = 1.0\n";
         let e = parse_study_scenario(text, "x.toml", None).unwrap_err();
+        // The key's own line (8), not its table's header.
         assert!(
             e.to_string()
-                .contains("line 6, column 1 (`[[controllers]]`): unknown field `kpp`"),
+                .contains("controllers[0].kpp (line 8, column 1): unknown field `kpp`"),
             "{e}"
         );
     }

@@ -32,12 +32,15 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
         });
     }
     Scenario::from_toml_file(path).with_context(|| {
-        // Only a regular file within the scenario size limit is read again (never a device).
-        let study = std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= 1 << 20)
-            && std::fs::read_to_string(path)
-                .ok()
-                .and_then(|text| text.parse::<toml::Table>().ok())
-                .is_some_and(|table| table.contains_key("montecarlo"));
+        // Read again through the same bounded reader (never a device).
+        let study = vscpid_output::input::read_text(
+            path,
+            vscpid_output::input::Limit::TEXT,
+            "scenario file",
+        )
+        .ok()
+        .and_then(|text| text.parse::<toml::Table>().ok())
+        .is_some_and(|table| table.contains_key("montecarlo"));
         if study {
             format!(
                 "invalid scenario file {}: it is a Monte Carlo study file (a `[montecarlo]` \
@@ -123,9 +126,10 @@ impl Observer for TraceObserver {
     }
 }
 
-/// The most rows a per-sample CSV gets without `--csv-every` or `--no-csv-limit`: 10 million
-/// (about 3.3 GB at ~330 bytes per row; a 1-hour run at 27.8 kHz). Checked before anything runs.
-pub const MAX_CSV_ROWS: u64 = 10_000_000;
+/// The most rows a per-sample CSV gets without `--csv-every` or `--no-csv-limit`: the
+/// library's [`vscpid_sim::observer::MAX_RECORDED_SAMPLES`] (about 3.3 GB at ~330 bytes per
+/// row). Checked before anything runs.
+pub const MAX_CSV_ROWS: u64 = vscpid_sim::observer::MAX_RECORDED_SAMPLES;
 
 /// How the per-sample CSVs are written: every `every`-th sample; `unlimited` lifts
 /// [`MAX_CSV_ROWS`].
