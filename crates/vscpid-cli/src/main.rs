@@ -81,6 +81,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     vscpid_output::set_durable(cli.fsync);
     let ctx = commands::Context { quiet: cli.quiet };
+    // A `VSCPID_SIMD` the batches cannot use is refused before any work (the library alone
+    // would warn and run the best path this CPU has).
+    if let Err(err) = vscpid_sim::simd::requested_path() {
+        eprintln!("error: {err}");
+        return ExitCode::FAILURE;
+    }
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(&ctx, &args),
         Command::Claims(args) => commands::claims::execute(&ctx, &args),

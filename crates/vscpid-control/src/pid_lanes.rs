@@ -114,7 +114,7 @@ impl<T: Real, const L: usize> PidLanes<T, L> {
     /// Every lane's [`Pid::update`](crate::ControlLaw::update): `u = -(Kp*e1 + Ki*∫e1 + Kd*e1')`,
     /// clamped; a lane with a non-finite signal (or every lane, for a bad `dt`) gets
     /// [`ControlOutput::safe`](crate::ControlOutput::safe) and keeps its state.
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let fault = faults(signals, dt);
         if crate::num::dt_ok(dt) && self.factors_dt != dt {

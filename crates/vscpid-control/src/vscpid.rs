@@ -105,7 +105,7 @@ impl<T: Real, const L: usize> VscpidLanes<T, L> {
     }
 
     /// Eq. (8) in every lane: [`Vscpid::update`] lane by lane.
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let g = &self.lanes;
         let fault = faults(signals, dt);

@@ -99,7 +99,7 @@ impl<T: Real, const L: usize> VspidLanes<T, L> {
     }
 
     /// Eq. (26) in every lane: [`Vspid::update`] lane by lane.
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, signals: &SignalLanes<T, L>, dt: T) -> OutputLanes<T, L> {
         let g = &self.lanes;
         let fault = faults(signals, dt);

@@ -112,6 +112,7 @@ impl<const N: usize, const L: usize> Stages<N, L> {
 /// # Errors
 /// [`OdeError::InvalidConfig`] if `substeps == 0`, [`OdeError::InvalidInterval`] for a bad
 /// interval (nothing is integrated then).
+#[inline(always)]
 pub fn integrate_rk4_lanes<S, const N: usize, const L: usize>(
     sys: &S,
     t0: f64,

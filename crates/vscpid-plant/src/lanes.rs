@@ -47,6 +47,7 @@ pub trait PlantLanes<const N: usize, const L: usize>: Sized {
     /// `[2]`): the first three fields of [`PlantLanes::outputs`], bit for bit, for a caller that
     /// needs nothing else (a study's lockstep batch with ideal sensing). The default takes them
     /// from `outputs`; a model whose state holds them copies them.
+    #[inline(always)]
     fn kinematics(&self, x: &[[f64; L]; N], load_n: &[f64; L], kinematics: &mut [[f64; L]; 3]) {
         let mut out = [PlantOutputs::default(); L];
         self.outputs(x, load_n, &mut out);

@@ -141,6 +141,7 @@ impl<const L: usize> PaperLanes<L> {
     /// Holds spool command `spool_m[i]` (m) in lane `i` (zero-order hold over the next sample
     /// interval): selects each lane's direction branch (`Direction::from_spool`: retracting
     /// when `u < 0`) and forms its interval constants, with selects.
+    #[inline(always)]
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         let [ext, ret] = &self.branches;
         let retract: [u64; L] = core::array::from_fn(|i| {
@@ -166,7 +167,7 @@ impl<const L: usize> PaperLanes<L> {
     /// `load_rate = None` means a zero rate in every lane (the usual case: a load is steady but
     /// during a ramp), for which `FL'/M = +0` exactly is not divided out (one division per lane
     /// less, the same bits: `M > 0`).
-    #[inline]
+    #[inline(always)]
     pub fn derivatives(
         &self,
         x: &[[f64; L]; 3],
@@ -216,7 +217,7 @@ impl<const L: usize> PaperLanes<L> {
     /// (`pL` of eq. (1) for the held direction, the chamber pressures it implies): the held
     /// direction's numerator is selected, the chamber it solves for takes one division, and the
     /// other chamber's two forms are formed and the held one selected.
-    #[inline]
+    #[inline(always)]
     pub fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         let mut pl = [0.0; L];
         let mut p1 = [0.0; L];
@@ -264,10 +265,12 @@ impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
         Ok(Self::new(models))
     }
 
+    #[inline(always)]
     fn hold_spool(&mut self, spool_m: &[f64; L]) {
         PaperLanes::hold_spool(self, spool_m);
     }
 
+    #[inline(always)]
     fn derivatives(
         &self,
         x: &[[f64; L]; 3],
@@ -278,11 +281,13 @@ impl<const L: usize> PlantLanes<3, L> for PaperLanes<L> {
         PaperLanes::derivatives(self, x, load_n, load_rate, dx);
     }
 
+    #[inline(always)]
     fn outputs(&self, x: &[[f64; L]; 3], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         PaperLanes::outputs(self, x, load_n, out);
     }
 
     /// The state of eq. (3) is `(x1, x2, x3)`: position, velocity, acceleration.
+    #[inline(always)]
     fn kinematics(&self, x: &[[f64; L]; 3], _load_n: &[f64; L], kinematics: &mut [[f64; L]; 3]) {
         *kinematics = *x;
     }

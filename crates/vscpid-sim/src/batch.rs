@@ -56,59 +56,15 @@ use crate::outcome::{classify, ClassifiedRun, OutcomeObserver};
 use crate::runner::PlantPhase;
 use crate::scenario::{PreparedScenario, RunSummary, ScenarioLaw, ScenarioPlants};
 use crate::sensing::{Measured, SensingSpec};
+use crate::simd::{LaneKernel, SimdPath};
 use crate::simulation::LoopCore;
 use loop_lanes::LoopLanes;
 
-/// Runs per lockstep batch: 16 in a build with AVX2 (`RUSTFLAGS="-C target-cpu=x86-64-v3"` or
-/// `native` on a CPU that has it: four `f64` per vector), 8 otherwise (the portable x86-64
-/// build's SSE2 and aarch64's NEON: two per vector). Measured in `docs/performance.md` ("A build
-/// for this CPU"): with AVX2, 16 lanes beat 8; in the portable build they do not. The results do
-/// not depend on it (every lane gives the bits of its run alone).
-pub const LANES: usize = if cfg!(target_feature = "avx2") { 16 } else { 8 };
-
-/// The vector instructions this build's lanes were compiled for (with [`LANES`], what a
-/// benchmark table must say: a build with AVX2 runs a batch faster, with the same bits).
-pub fn vector_isa() -> &'static str {
-    if cfg!(target_feature = "avx512f") {
-        "AVX-512"
-    } else if cfg!(target_feature = "avx2") {
-        "AVX2"
-    } else if cfg!(target_arch = "x86_64") {
-        "SSE2 (portable x86-64)"
-    } else {
-        "portable"
-    }
-}
-
-/// `true` when this build lacks AVX2 but the CPU it runs on has every feature of `x86-64-v3`:
-/// a build with `RUSTFLAGS="-C target-cpu=x86-64-v3"` would run studies faster here, with the
-/// same results (`docs/performance.md`, "A build for this CPU").
-pub fn faster_build_available() -> bool {
-    #[cfg(all(target_arch = "x86_64", not(target_feature = "avx2")))]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        has!("avx")
-            && has!("avx2")
-            && has!("bmi1")
-            && has!("bmi2")
-            && has!("f16c")
-            && has!("fma")
-            && has!("lzcnt")
-            && has!("movbe")
-            && has!("xsave")
-    }
-    #[cfg(not(all(target_arch = "x86_64", not(target_feature = "avx2"))))]
-    {
-        false
-    }
-}
-
-/// What to tell a user for whom [`faster_build_available`] is `true` (the CLI prints it after a
-/// batched study and on `vscpid bench`'s machine line).
-pub const FASTER_BUILD_HINT: &str = "this CPU has AVX2 but this build's lanes use SSE2: a build \
-     with RUSTFLAGS=\"-C target-cpu=x86-64-v3\" runs batched studies faster (2.4-2.7x for the \
-     paper model, 1.2x for the two-chamber model on the machine of docs/performance.md), with \
-     the same results (docs/performance.md, \"A build for this CPU\")";
+/// The most runs one lockstep batch holds (the lanes of the widest [`SimdPath`]): a caller that
+/// groups its runs for [`run_lockstep`] hands over this many at once. Each path batches its own
+/// count ([`SimdPath::lanes`]: 16 with AVX2, 8 portable); the results do not depend on it
+/// (every lane gives the bits of its run alone).
+pub const LANES: usize = crate::simd::MAX_LANES;
 
 /// Why the runs of `prepared` cannot be batched, or `None` when they can.
 pub fn lockstep_unsupported(prepared: &PreparedScenario) -> Option<&'static str> {
@@ -142,20 +98,46 @@ pub fn run_classified_prepared(
 
 /// Runs controller `lanes[j].1` of scenario `lanes[j].0` for every `j` and classifies each run:
 /// the same results as [`run_classified_prepared`] lane by lane, computed in lockstep batches of
-/// [`LANES`] consecutive entries where they can be (see the module docs), lane by lane where not.
+/// [`SimdPath::lanes`] consecutive entries where they can be (see the module docs), lane by lane
+/// where not, on this process's [`SimdPath`] ([`crate::simd::simd_path`]).
 pub fn run_lockstep(
     lanes: &[(&PreparedScenario, usize)],
     needs: MetricNeeds,
 ) -> Vec<Result<ClassifiedRun, SimError>> {
-    let mut out = Vec::with_capacity(lanes.len());
-    for chunk in lanes.chunks(LANES) {
-        if chunk.len() > 1 && compatible(chunk) {
-            out.extend(batch(chunk, needs));
-        } else {
-            out.extend(lane_by_lane(chunk, needs));
+    run_lockstep_on(crate::simd::simd_path(), lanes, needs)
+}
+
+/// [`run_lockstep`] on `path` (the portable path where this CPU cannot run `path`): the same
+/// results on every path, bit for bit.
+pub fn run_lockstep_on(
+    path: SimdPath,
+    lanes: &[(&PreparedScenario, usize)],
+    needs: MetricNeeds,
+) -> Vec<Result<ClassifiedRun, SimError>> {
+    crate::simd::run_on(path, Lockstep { lanes, needs })
+}
+
+/// [`run_lockstep`]'s work over `L` lanes, compiled for each [`SimdPath`].
+struct Lockstep<'a, 'b> {
+    lanes: &'a [(&'b PreparedScenario, usize)],
+    needs: MetricNeeds,
+}
+
+impl LaneKernel for Lockstep<'_, '_> {
+    type Output = Vec<Result<ClassifiedRun, SimError>>;
+
+    #[inline(always)]
+    fn run_lanes<const L: usize>(self) -> Self::Output {
+        let mut out = Vec::with_capacity(self.lanes.len());
+        for chunk in self.lanes.chunks(L) {
+            if chunk.len() > 1 && compatible(chunk) {
+                out.extend(batch::<L>(chunk, self.needs));
+            } else {
+                out.extend(lane_by_lane(chunk, self.needs));
+            }
         }
+        out
     }
-    out
 }
 
 /// Every lane batchable, of the same model, with a valid controller, and the same timing and
@@ -205,7 +187,7 @@ impl<const L: usize> LaneLoad<L> {
 
     /// Writes `FL` and `FL'` of every lane at `at` (kinks at a segment's end from the left, as
     /// [`Disturbance::evaluate`]); `false` when `FL' = 0` in every lane (then `df` is zero).
-    #[inline]
+    #[inline(always)]
     fn eval(&self, at: At, f: &mut [f64; L], df: &mut [f64; L]) -> bool {
         let t = at.time_s();
         match self.uniform {
@@ -253,6 +235,7 @@ impl<const L: usize> LaneLoad<L> {
     /// [`Self::eval`] gives the same `FL` at every RK4 stage and `FL' = +0`: the interval can be
     /// integrated with it held ([`HeldLoad`]), with the rate-free right-hand side (the same
     /// bits, see `PlantLanes::derivatives`).
+    #[inline(always)]
     fn constant_over(&self, t0: f64, t1: f64) -> Option<[f64; L]> {
         let margin = 1e-9 * t1.abs().max(1.0);
         let constant =
@@ -283,7 +266,7 @@ impl<B, const N: usize, const L: usize> LaneSystem<N, L> for LaneLoop<B, L>
 where
     B: PlantLanes<N, L>,
 {
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
         let mut f = [0.0; L];
         let mut df = [0.0; L];
@@ -305,7 +288,7 @@ impl<B, const N: usize, const L: usize> LaneSystem<N, L> for HeldLoad<'_, B, L>
 where
     B: PlantLanes<N, L>,
 {
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
         self.plants.derivatives(x, &self.load_n, None, dx);
     }
@@ -357,7 +340,7 @@ impl<const L: usize> LaneLaws<L> {
     }
 
     /// Every lane's update (the scalar laws' bits).
-    #[inline]
+    #[inline(always)]
     fn update(&mut self, signals: &SignalLanes<f64, L>, dt: f64) -> OutputLanes<f64, L> {
         match self {
             Self::Vscpid(l) => l.update(signals, dt),
@@ -375,20 +358,21 @@ struct Lane<'a, P> {
     disturbance: &'a Disturbance,
 }
 
-/// A lockstep batch of `1..=LANES` compatible lanes: of the paper or the two-chamber model.
-fn batch(
+/// A lockstep batch of `1..=L` compatible lanes: of the paper or the two-chamber model.
+#[inline(always)]
+fn batch<const L: usize>(
     chunk: &[(&PreparedScenario, usize)],
     needs: MetricNeeds,
 ) -> Vec<Result<ClassifiedRun, SimError>> {
     match chunk[0].0.plants() {
         ScenarioPlants::Paper(_) => {
-            batch_of::<PaperLanes<LANES>, 3>(chunk, needs, |p| match p.plants() {
+            batch_of::<PaperLanes<L>, 3, L>(chunk, needs, |p| match p.plants() {
                 ScenarioPlants::Paper(plants) => Some(plants),
                 ScenarioPlants::TwoChamber(_) => None,
             })
         }
         ScenarioPlants::TwoChamber(_) => {
-            batch_of::<TwoChamberLanes<LANES>, 6>(chunk, needs, |p| match p.plants() {
+            batch_of::<TwoChamberLanes<L>, 6, L>(chunk, needs, |p| match p.plants() {
                 ScenarioPlants::TwoChamber(plants) => Some(plants),
                 ScenarioPlants::Paper(_) => None,
             })
@@ -409,15 +393,15 @@ fn lane_by_lane(
 
 /// A lockstep batch over lanes `B` (padded with copies of the first lane); `phases` gives a
 /// lane's plant schedule (`Some` for every lane: checked by `compatible`).
-fn batch_of<B, const N: usize>(
+#[inline(always)]
+fn batch_of<B, const N: usize, const L: usize>(
     chunk: &[(&PreparedScenario, usize)],
     needs: MetricNeeds,
     phases: impl Fn(&PreparedScenario) -> Option<&[PlantPhase<B::Model>]>,
 ) -> Vec<Result<ClassifiedRun, SimError>>
 where
-    B: PlantLanes<N, LANES>,
+    B: PlantLanes<N, L>,
 {
-    const L: usize = LANES;
     let mut lanes: Vec<Lane<'_, B::Model>> = Vec::with_capacity(L);
     for j in 0..L {
         let (p, index) = chunk[j.min(chunk.len() - 1)];

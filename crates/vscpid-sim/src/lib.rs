@@ -14,7 +14,9 @@
 //! * [`observer`], [`metrics`]: recording and evaluation, outside the numerics;
 //! * [`outcome`]: the one classification of a run ([`RunOutcome`]) every front end uses;
 //! * [`batch`]: many runs of one model in lockstep (structure of arrays) for studies, bit-equal
-//!   to the runs one by one.
+//!   to the runs one by one;
+//! * [`simd`]: the instruction set the batches' lane kernels run on (AVX2 or the portable
+//!   baseline), chosen once per process at run time, with the same results on every path.
 //!
 //! ```
 //! use vscpid_sim::{builtin, run_all};
@@ -47,6 +49,10 @@ pub mod reference;
 pub mod runner;
 pub mod scenario;
 pub mod sensing;
+// The workspace's only `unsafe`: calls of the lane kernels compiled for a CPU's instructions,
+// each after the run-time check that the CPU has them.
+#[allow(unsafe_code)]
+pub mod simd;
 pub mod simulation;
 
 pub use closed_loop::{ClosedLoop, ClosedLoopBuilder, LoopResult, NoController, NoPlant};

@@ -1,11 +1,14 @@
 //! Lockstep batches give the bits of the scalar runs, lane by lane.
 
-use vscpid_sim::batch::{lockstep_unsupported, run_classified_prepared, run_lockstep, LANES};
+use vscpid_sim::batch::{
+    lockstep_unsupported, run_classified_prepared, run_lockstep, run_lockstep_on, LANES,
+};
 use vscpid_sim::disturbance::DisturbanceSpec;
 use vscpid_sim::scenario::{
     AntiWindupKind, ControllerSpec, DerivativeKind, PidSpec, PlantModelKind,
 };
 use vscpid_sim::sensing::SensingSpec;
+use vscpid_sim::simd::SimdPath;
 use vscpid_sim::{builtin, MetricNeeds, PreparedScenario, Scenario};
 
 /// `paper-dynamic`, shortened to 0.4 s, with drawn-like factors and a load step at `load_time_s`.
@@ -94,18 +97,22 @@ fn check_layout(
         .enumerate()
         .map(|(j, p)| (p, controller(j)))
         .collect();
-    let batched = run_lockstep(&lanes, needs);
-    assert_eq!(batched.len(), lanes.len());
-    let mut failed = 0;
-    for (j, ((p, i), got)) in lanes.iter().zip(&batched).enumerate() {
-        let want = run_classified_prepared(p, *i, needs);
-        // `Debug` prints every f64 in its shortest round-trip form: equal text, equal bits.
-        assert_eq!(format!("{got:?}"), format!("{want:?}"), "lane {j}");
-        if want.as_ref().unwrap().outcome.is_failed() {
-            failed += 1;
+    let want: Vec<_> = lanes
+        .iter()
+        .map(|(p, i)| run_classified_prepared(p, *i, needs))
+        .collect();
+    // Every instruction-set path this CPU has (each with its own lane count).
+    for path in SimdPath::ALL.into_iter().filter(|p| p.available()) {
+        let batched = run_lockstep_on(path, &lanes, needs);
+        assert_eq!(batched.len(), lanes.len());
+        for (j, (got, want)) in batched.iter().zip(&want).enumerate() {
+            // `Debug` prints every f64 in its shortest round-trip form: equal text, equal bits.
+            assert_eq!(format!("{got:?}"), format!("{want:?}"), "{path}: lane {j}");
         }
     }
-    failed
+    want.iter()
+        .filter(|w| w.as_ref().unwrap().outcome.is_failed())
+        .count()
 }
 
 /// [`check`] on the scenarios `make(j, load_time_s)`: 11 runs (one full batch and a padded one)

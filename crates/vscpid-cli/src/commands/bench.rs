@@ -121,17 +121,19 @@ fn machine_info() -> String {
     } else {
         "release"
     };
-    let hint = if vscpid_sim::batch::faster_build_available() {
-        format!(" ({})", vscpid_sim::batch::FASTER_BUILD_HINT)
-    } else {
-        String::new()
+    let path = vscpid_sim::simd::simd_path();
+    let forced = match std::env::var(vscpid_sim::simd::SIMD_ENV) {
+        Ok(v) if !v.trim().is_empty() => format!("{}={v}", vscpid_sim::simd::SIMD_ENV),
+        _ => "the best this CPU has".into(),
     };
     format!(
         "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}, load average {load}; \
-         {rustc} (PATH); vscpid {} {profile} build, lanes {} × {LANES}{hint}; clock: {}",
+         {rustc} (PATH); vscpid {} {profile} build; SIMD path {path} ({}, {} lanes per batch; \
+         {forced}); clock: {}",
         std::env::consts::OS,
         env!("CARGO_PKG_VERSION"),
-        vscpid_sim::batch::vector_isa(),
+        path.instructions(),
+        path.lanes(),
         CLOCK.with(|c| c.get()).name(),
     )
 }

@@ -127,9 +127,6 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         t0.elapsed().as_secs_f64(),
         args.out.display()
     );
-    if !args.scalar && vscpid_sim::batch::faster_build_available() {
-        eprintln!("note: {}", vscpid_sim::batch::FASTER_BUILD_HINT);
-    }
     // Some failed runs (a study with none valid is the library's error): how many, and why.
     for line in summary.failure_lines() {
         eprintln!("warning: {line}");

@@ -197,6 +197,7 @@ impl<const L: usize> TwoChamberLanes<L> {
     }
 
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
+    #[inline(always)]
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         for (i, &u) in spool_m.iter().enumerate() {
             self.command[i] = self.models[i].limit(u);
@@ -205,7 +206,7 @@ impl<const L: usize> TwoChamberLanes<L> {
 
     /// `dx = f(x)` of every lane under the held spool commands with load force `load_n[i]` (N):
     /// `Plant::derivatives` of each lane's model (the model does not use the load's rate).
-    #[inline]
+    #[inline(always)]
     pub fn derivatives(&self, x: &[[f64; L]; 6], load_n: &[f64; L], dx: &mut [[f64; L]; 6]) {
         let mut p1 = [0.0; L];
         let mut p2 = [0.0; L];
@@ -362,6 +363,7 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// `Plant::outputs` in the passes of [`Self::derivatives`] (spool position, chamber
     /// pressures, end stops and the friction's arguments vectorised; the friction per lane; the
     /// acceleration and the load pressure of eq. (1) vectorised).
+    #[inline(always)]
     pub fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         let xv = self.spool_positions(&x[4]);
         let mut p1 = [0.0; L];
@@ -504,10 +506,12 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
         )
     }
 
+    #[inline(always)]
     fn hold_spool(&mut self, spool_m: &[f64; L]) {
         TwoChamberLanes::hold_spool(self, spool_m);
     }
 
+    #[inline(always)]
     fn derivatives(
         &self,
         x: &[[f64; L]; 6],
@@ -518,6 +522,7 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
         TwoChamberLanes::derivatives(self, x, load_n, dx);
     }
 
+    #[inline(always)]
     fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         TwoChamberLanes::outputs(self, x, load_n, out);
     }

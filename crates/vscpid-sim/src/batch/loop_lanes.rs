@@ -73,7 +73,7 @@ impl<const L: usize> LoopLanes<L> {
 
     /// The signals of ideal sensing in every lane: the reference and each lane's true position,
     /// velocity and acceleration (`kinematics`, see `PlantLanes::kinematics`).
-    #[inline]
+    #[inline(always)]
     pub(super) fn ideal_signals(
         reference: &ReferenceSample,
         kinematics: &[[f64; L]; 3],
@@ -92,7 +92,7 @@ impl<const L: usize> LoopLanes<L> {
     /// The rest of sample `t` once the laws gave `out`: counters and held spool commands
     /// (`LoopCore::advance`), outcome (`OutcomeObserver::observe`) and metrics of every
     /// lane at true positions `position` (m); `rk4_steps` were taken since the previous sample.
-    #[inline]
+    #[inline(always)]
     pub(super) fn complete(
         &mut self,
         t: f64,

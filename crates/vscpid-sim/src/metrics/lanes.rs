@@ -77,6 +77,7 @@ impl<const L: usize> RoughnessLanes<L> {
     }
 
     /// Sample `k` at reference velocity `v` with each lane's `|Δe|` `de` (no allocation).
+    #[inline(always)]
     pub(super) fn push(&mut self, k: u64, v: f64, de: &[f64; L]) {
         let w = self.ring.len() as u64;
         let sign = if v > 0.0 {
@@ -268,7 +269,7 @@ impl<const L: usize> MetricLanes<L> {
 
     /// One sample of every lane: the instant, each lane's true position, the reference's
     /// position and velocity, each lane's control output `u`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn push(
         &mut self,
         time_s: f64,
@@ -381,7 +382,7 @@ impl<const L: usize> MetricLanes<L> {
     }
 
     /// The settling group of `MetricsAccumulator::push`: on `[t_start, t_d)`.
-    #[inline]
+    #[inline(always)]
     fn push_settling(&mut self, time_s: f64, position_m: &[f64; L], e: &[f64; L]) {
         let cfg = &self.shared;
         for i in 0..L {
