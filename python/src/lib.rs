@@ -10,6 +10,7 @@ mod paper;
 mod plant;
 mod run;
 mod scenario;
+mod simd;
 mod study;
 mod tune;
 
@@ -37,6 +38,7 @@ fn _vscpid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify::identify_records, m)?)?;
     m.add_function(wrap_pyfunction!(identify::excite_record, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(simd::simd_info, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

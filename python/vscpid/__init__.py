@@ -65,8 +65,27 @@ __all__ = [
     "TuneResult",
     "control",
     "plant",
+    "simd_path",
+    "simd_info",
     "__version__",
 ]
+
+
+def simd_path() -> str:
+    """The instruction set this process's lockstep batches (`montecarlo`, `tune`'s studies)
+    run on: ``"avx2"`` (x86-64-v3, 16 lanes per batch) or ``"portable"`` (the baseline, 8
+    lanes), chosen once per process, the best the CPU has unless the environment variable
+    ``VSCPID_SIMD`` (``portable``, ``avx2``, ``native``) says otherwise. Every path gives the
+    same results, bit for bit. Raises ``ValueError`` when ``VSCPID_SIMD`` names no path or a
+    path this CPU lacks."""
+    return _vscpid.simd_info()[0]
+
+
+def simd_info() -> Dict[str, Any]:
+    """`simd_path` with its details: ``path``, ``instructions`` (e.g. ``"AVX2 (x86-64-v3)"``),
+    ``lanes`` (runs per lockstep batch) and ``available`` (the paths this CPU can run)."""
+    path, instructions, lanes, available = _vscpid.simd_info()
+    return {"path": path, "instructions": instructions, "lanes": lanes, "available": available}
 
 
 def run(scenario: Scenario) -> RunResults:
