@@ -1,6 +1,8 @@
 //! The instruction-set paths of the lockstep batches (`VSCPID_SIMD`, `vscpid_sim::simd`): a
-//! study writes the same bytes on every path this CPU can run, and on the scalar path; a value
-//! that names no path, or one this CPU lacks, is refused before any work.
+//! study writes the same bytes on every path this CPU can run, on the scalar path, and as on a
+//! CPU without AVX or FMA (glibc told to hide them, so that its libm picks its baseline
+//! variants: what a machine without them runs); a value that names no path, or one this CPU
+//! lacks, is refused before any work.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -9,11 +11,27 @@ use std::process::{Command, Output};
 
 use vscpid_sim::simd::SimdPath;
 
+/// glibc's tunable that hides CPU features from its own run-time choices (its libm then uses
+/// the variants of `exp`, `expm1`, `sincos`, ... compiled without FMA and AVX); other C
+/// libraries ignore it.
+const BASELINE_GLIBC: &str = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F,-AVX";
+
 fn vscpid(env: Option<&str>, args: &[&str]) -> Output {
+    vscpid_with(env, false, args)
+}
+
+/// The binary with `VSCPID_SIMD=env` (unset for `None`), as on a CPU without AVX and FMA when
+/// `baseline_libc`.
+fn vscpid_with(env: Option<&str>, baseline_libc: bool, args: &[&str]) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vscpid"));
-    cmd.args(args).env_remove("VSCPID_SIMD");
+    cmd.args(args)
+        .env_remove("VSCPID_SIMD")
+        .env_remove("GLIBC_TUNABLES");
     if let Some(v) = env {
         cmd.env("VSCPID_SIMD", v);
+    }
+    if baseline_libc {
+        cmd.env("GLIBC_TUNABLES", BASELINE_GLIBC);
     }
     cmd.output().expect("the vscpid binary runs")
 }
@@ -35,10 +53,36 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
+/// How a study is run: `VSCPID_SIMD`, `--scalar`, as on a CPU without AVX and FMA.
+#[derive(Debug, Clone, Copy)]
+struct Way {
+    simd: &'static str,
+    scalar: bool,
+    baseline_libc: bool,
+}
+
+impl Way {
+    const fn batched(simd: &'static str) -> Self {
+        Self {
+            simd,
+            scalar: false,
+            baseline_libc: false,
+        }
+    }
+}
+
 /// Runs `study` (40 runs: two full AVX2 batches of 16 and a part one, five portable batches)
-/// under `simd` (and `--scalar` when `scalar`), returns its folder's files.
-fn study(dir: &Path, study: &str, simd: &str, scalar: bool) -> BTreeMap<String, Vec<u8>> {
-    let out = dir.join(format!("{}-{simd}-{scalar}", study.replace('/', "_")));
+/// the `way` says, returns its folder's files.
+fn study(dir: &Path, study: &str, way: Way) -> BTreeMap<String, Vec<u8>> {
+    let Way {
+        simd,
+        scalar,
+        baseline_libc,
+    } = way;
+    let out = dir.join(format!(
+        "{}-{simd}-{scalar}-{baseline_libc}",
+        study.replace('/', "_")
+    ));
     let out_s = out.to_str().unwrap();
     let mut args = vec![
         "montecarlo",
@@ -54,7 +98,7 @@ fn study(dir: &Path, study: &str, simd: &str, scalar: bool) -> BTreeMap<String, 
     if scalar {
         args.push("--scalar");
     }
-    let run = vscpid(Some(simd), &args);
+    let run = vscpid_with(Some(simd), baseline_libc, &args);
     assert!(run.status.success(), "{simd}: {}", text(&run.stderr));
     assert!(
         !text(&run.stderr).contains("warning: VSCPID_SIMD"),
@@ -76,33 +120,59 @@ fn assert_same(a: &BTreeMap<String, Vec<u8>>, b: &BTreeMap<String, Vec<u8>>, wha
 }
 
 #[test]
-fn studies_write_the_same_bytes_on_every_available_path_and_the_scalar_path() {
+fn studies_write_the_same_bytes_on_every_path_the_scalar_path_and_a_baseline_cpu() {
     let dir = tempfile::tempdir().unwrap();
     let paper = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../bench/paper-dynamic-mc.toml"
     );
     for name in [paper, "robustness"] {
-        let portable = study(dir.path(), name, "portable", false);
-        assert!(portable.contains_key("runs.csv") && portable.contains_key("summary.csv"));
-        let native = study(dir.path(), name, "native", false);
-        assert_same(
-            &portable,
-            &native,
-            &format!("{name}: portable against native"),
-        );
+        let native = study(dir.path(), name, Way::batched("native"));
+        assert!(native.contains_key("runs.csv") && native.contains_key("summary.csv"));
+        let mut ways = vec![Way::batched("portable")];
         if SimdPath::Avx2.available() {
-            let avx2 = study(dir.path(), name, "avx2", false);
-            assert_same(&portable, &avx2, &format!("{name}: portable against avx2"));
+            ways.push(Way::batched("avx2"));
         }
         // The runs one at a time (no lanes): independent of every batch path.
-        let scalar = study(dir.path(), name, "portable", true);
-        assert_same(
-            &portable,
-            &scalar,
-            &format!("{name}: batched against scalar"),
-        );
+        ways.push(Way {
+            scalar: true,
+            ..Way::batched("portable")
+        });
+        // What a CPU without AVX2 and FMA computes: the portable lanes and the C library's
+        // baseline functions.
+        ways.push(Way {
+            baseline_libc: true,
+            ..Way::batched("portable")
+        });
+        for way in ways {
+            let other = study(dir.path(), name, way);
+            assert_same(&native, &other, &format!("{name}: native against {way:?}"));
+        }
     }
+}
+
+#[test]
+fn the_reproduction_writes_the_same_bytes_on_a_baseline_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |baseline_libc: bool| {
+        let out = dir.path().join(format!("reproduce-{baseline_libc}"));
+        let simd = if baseline_libc { "portable" } else { "native" };
+        let args = ["reproduce", "--quiet", "--out", out.to_str().unwrap()];
+        let done = vscpid_with(Some(simd), baseline_libc, &args);
+        assert!(done.status.success(), "{}", text(&done.stderr));
+        files(&out)
+    };
+    let native = run(false);
+    assert!(
+        native.keys().any(|f| f.ends_with(".csv")),
+        "{:?}",
+        native.keys()
+    );
+    assert_same(
+        &native,
+        &run(true),
+        "reproduce: native against a baseline CPU",
+    );
 }
 
 #[test]

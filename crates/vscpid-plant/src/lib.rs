@@ -50,8 +50,9 @@
 //! # Ok::<(), vscpid_plant::ParamError>(())
 //! ```
 //!
-//! The crate is `no_std` without its default `std` feature (for a microcontroller): the math then
-//! comes from `libm` (bit-identical for the paper model, which needs only `sqrt`), and nothing
+//! The crate is `no_std` without its default `std` feature (for a microcontroller): its math
+//! comes from `libm` in both builds (the same bits on every machine and with or without `std`;
+//! `sqrt` is correctly rounded everywhere), and nothing
 //! allocates: the messages of [`ParamError::Inconsistent`] go into a fixed buffer
 //! ([`FixedText`]), so a firmware needs no heap.
 #![cfg_attr(not(feature = "std"), no_std)]
@@ -72,7 +73,6 @@ macro_rules! format {
 
 mod error;
 mod lanes;
-#[cfg(any(test, not(feature = "std")))]
 mod math;
 mod orifice;
 mod paper;

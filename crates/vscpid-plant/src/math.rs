@@ -1,25 +1,50 @@
-//! Floating-point functions for builds without `std`, from `libm`.
+//! Floating-point functions of the models.
 //!
-//! With the `std` feature (the default) the inherent `f64` methods are used and this trait is
-//! not imported; without it, importing [`FloatExt`] gives the same method names backed by
-//! `libm` (a port of musl's libm), so the model code reads the same in both builds.
-//! `sqrt` is correctly rounded in both, so the paper model gives the same bits with and
-//! without `std`; `exp`, `exp_m1`, `ln`, `tanh` and `hypot` may differ from the platform's libm by an ulp.
+//! The transcendental functions ([`exp`], [`exp_m1`], [`ln`], [`tanh`], [`hypot`]) always come
+//! from `libm` (a port of musl's libm, pure Rust), with and without `std`: the platform's libm
+//! may pick its implementation by the CPU at run time (glibc uses FMA variants of `exp`,
+//! `expm1` and `sincos` where the CPU has FMA, which can round differently), and the models must
+//! give the same bits on every machine, whatever instruction set runs the lanes.
+//!
+//! Without `std`, importing [`FloatExt`] gives the `f64` methods `core` lacks (`sqrt`, `powi`)
+//! backed by `libm`; `sqrt` is correctly rounded in both, so the models give the same bits with
+//! and without `std`.
+
+/// `e^x` (`libm`, the same bits on every machine).
+#[inline]
+pub(crate) fn exp(x: f64) -> f64 {
+    libm::exp(x)
+}
+
+/// `e^x - 1`, accurate near 0 (`libm`).
+#[inline]
+pub(crate) fn exp_m1(x: f64) -> f64 {
+    libm::expm1(x)
+}
+
+/// Natural logarithm (`libm`).
+#[inline]
+pub(crate) fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+/// Hyperbolic tangent (`libm`).
+#[inline]
+pub(crate) fn tanh(x: f64) -> f64 {
+    libm::tanh(x)
+}
+
+/// `sqrt(x² + y²)` without undue overflow (`libm`).
+#[inline]
+pub(crate) fn hypot(x: f64, y: f64) -> f64 {
+    libm::hypot(x, y)
+}
 
 /// The `f64` methods the models call that `core` does not provide.
+#[cfg(any(test, not(feature = "std")))]
 pub(crate) trait FloatExt {
     /// Square root.
     fn sqrt(self) -> Self;
-    /// `e^self`.
-    fn exp(self) -> Self;
-    /// Natural logarithm.
-    fn ln(self) -> Self;
-    /// `e^self - 1`, accurate near 0.
-    fn exp_m1(self) -> Self;
-    /// Hyperbolic tangent.
-    fn tanh(self) -> Self;
-    /// `sqrt(self² + other²)` without undue overflow.
-    fn hypot(self, other: Self) -> Self;
     /// `self^n` by binary powering (the algorithm of compiler-rt's `__powidf2`, which `std`'s
     /// `powi` calls when it is not expanded inline): the same bits as `std` where the result is
     /// one rounding (`n` in -1..=2, what the models use), within `|n|` ulps otherwise (an
@@ -27,30 +52,11 @@ pub(crate) trait FloatExt {
     fn powi(self, n: i32) -> Self;
 }
 
+#[cfg(any(test, not(feature = "std")))]
 impl FloatExt for f64 {
     #[inline]
     fn sqrt(self) -> f64 {
         libm::sqrt(self)
-    }
-    #[inline]
-    fn exp(self) -> f64 {
-        libm::exp(self)
-    }
-    #[inline]
-    fn ln(self) -> f64 {
-        libm::log(self)
-    }
-    #[inline]
-    fn exp_m1(self) -> f64 {
-        libm::expm1(self)
-    }
-    #[inline]
-    fn tanh(self) -> f64 {
-        libm::tanh(self)
-    }
-    #[inline]
-    fn hypot(self, other: f64) -> f64 {
-        libm::hypot(self, other)
     }
     #[inline]
     fn powi(self, n: i32) -> f64 {
@@ -78,7 +84,7 @@ impl FloatExt for f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::FloatExt;
+    use super::{exp, exp_m1, hypot, ln, tanh, FloatExt};
 
     /// Against the inherent (std) methods: `sqrt` bit for bit; `powi` bit for bit where it is
     /// one rounding (`n` in -1..=2, the model uses `n = 2`) and to `|n|` ulps beyond (std's
@@ -98,15 +104,14 @@ mod tests {
                 assert!((a - b).abs() <= ulps, "{x}^{n}: {a:e} vs {b:e}");
             }
             let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
-            assert!(close(FloatExt::exp(-x.min(700.0)), f64::exp(-x.min(700.0))));
-            assert!(close(FloatExt::ln(x), f64::ln(x)));
-            assert!(close(FloatExt::tanh(x), f64::tanh(x)));
+            assert!(close(exp(-x.min(700.0)), f64::exp(-x.min(700.0))));
+            assert!(close(ln(x), f64::ln(x)));
+            assert!(close(tanh(x), f64::tanh(x)));
             let m = -x.min(700.0) * 1e-3;
             assert!(
-                (FloatExt::exp_m1(m) - f64::exp_m1(m)).abs()
-                    <= 2.0 * f64::EPSILON * f64::exp_m1(m).abs()
+                (exp_m1(m) - f64::exp_m1(m)).abs() <= 2.0 * f64::EPSILON * f64::exp_m1(m).abs()
             );
-            assert!(close(FloatExt::hypot(x, 3.0), f64::hypot(x, 3.0)));
+            assert!(close(hypot(x, 3.0), f64::hypot(x, 3.0)));
             x *= 1.37;
         }
     }

@@ -44,7 +44,7 @@ pub(crate) fn signed_root_with(
             (laminar_sq + delta_p_pa * delta_p_pa).sqrt()
         } else {
             // hypot avoids overflow of Δp² for absurd states (and keeps NaN a NaN).
-            laminar_pressure_pa.hypot(delta_p_pa)
+            crate::math::hypot(laminar_pressure_pa, delta_p_pa)
         };
         if r == 0.0 {
             0.0
@@ -80,7 +80,7 @@ mod tests {
         let rho = 870.0;
         let k = (2.0f64 / rho).sqrt();
         let hypot_form = |dp: f64, pl: f64| {
-            let r = pl.hypot(dp);
+            let r = crate::math::hypot(pl, dp);
             if r == 0.0 {
                 0.0
             } else {

@@ -587,7 +587,7 @@ impl Disturbance {
                     phase,
                 } => {
                     if at.reached(*start_s) {
-                        let (s, c) = (w * (t - start_s) + phase).sin_cos();
+                        let (s, c) = libm::sincos(w * (t - start_s) + phase);
                         f += amp * s;
                         df += amp * w * c;
                     }
@@ -601,7 +601,7 @@ impl Disturbance {
                     if at.reached(*start_s) {
                         let tau = t - start_s;
                         for (wi, pi) in w.iter().zip(phase) {
-                            let (s, c) = (wi * tau + pi).sin_cos();
+                            let (s, c) = libm::sincos(wi * tau + pi);
                             f += amp * s;
                             df += amp * wi * c;
                         }
@@ -613,7 +613,7 @@ impl Disturbance {
                     v_scale,
                 } => {
                     if at.reached(*time_s) {
-                        let th = (ctx.velocity_m_s / v_scale).tanh();
+                        let th = libm::tanh(ctx.velocity_m_s / v_scale);
                         f += delta_n * th;
                         df += delta_n * (1.0 - th * th) * ctx.acceleration_m_s2 / v_scale;
                     }

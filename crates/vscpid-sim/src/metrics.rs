@@ -413,7 +413,7 @@ impl MetricsAccumulator {
         if let (Some(start), Some(f)) = (self.phase_start, cfg.sinusoid_frequency_hz) {
             let half = 0.5 * cfg.sample_period_s;
             if s.time_s >= start - half && s.time_s < self.phase_end - half {
-                let (sn, cs) = (2.0 * PI * f * s.time_s).sin_cos();
+                let (sn, cs) = libm::sincos(2.0 * PI * f * s.time_s);
                 self.dft_y.0 += s.position_m * cs;
                 self.dft_y.1 -= s.position_m * sn;
                 self.dft_r.0 += s.reference_m * cs;
@@ -449,9 +449,9 @@ impl MetricsAccumulator {
                 .then(|| (100.0 * (self.dev_max - h) / h).max(0.0))
         });
         let phase_lag_deg = self.phase_start.and_then(|_| {
-            let ay = self.dft_y.1.atan2(self.dft_y.0);
-            let ar = self.dft_r.1.atan2(self.dft_r.0);
-            if self.dft_r.0.hypot(self.dft_r.1) == 0.0 {
+            let ay = libm::atan2(self.dft_y.1, self.dft_y.0);
+            let ar = libm::atan2(self.dft_r.1, self.dft_r.0);
+            if libm::hypot(self.dft_r.0, self.dft_r.1) == 0.0 {
                 return None;
             }
             let mut lag = -(ay - ar).to_degrees();

@@ -132,7 +132,7 @@ impl Reference {
                 phase_rad,
             } => {
                 let w = 2.0 * PI * frequency_hz;
-                let (s, c) = (w * t_s + phase_rad).sin_cos();
+                let (s, c) = libm::sincos(w * t_s + phase_rad);
                 ReferenceSample {
                     position_m: offset_m + amplitude_m * s,
                     velocity_m_s: amplitude_m * w * c,

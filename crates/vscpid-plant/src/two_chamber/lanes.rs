@@ -343,11 +343,11 @@ impl<const L: usize> TwoChamberLanes<L> {
             // with the same `βe/V` quotient.
             let (be, v) = (self.be[i], x[1][i]);
             if p1[i] != x[2][i] {
-                let factor = ((p1[i] - x[2][i]) / be).exp();
+                let factor = crate::math::exp((p1[i] - x[2][i]) / be);
                 dx[2][i] = r1[i] * (factor * (q1[i] - qli[i] - qle1[i]) - self.a1[i] * v);
             }
             if p2[i] != x[3][i] {
-                let factor = ((p2[i] - x[3][i]) / be).exp();
+                let factor = crate::math::exp((p2[i] - x[3][i]) / be);
                 dx[3][i] = r2[i] * (factor * (-q2[i] + qli[i] - qle2[i]) + self.a2[i] * v);
             }
         }
@@ -473,7 +473,7 @@ impl<const L: usize> TwoChamberLanes<L> {
         let level = if st > self.skip[i] {
             self.fc[i]
         } else {
-            self.fc[i] + self.rise[i] * (-st).exp()
+            self.fc[i] + self.rise[i] * crate::math::exp(-st)
         };
         self.visc[i] * v + level * tanh_fast(z)
     }

@@ -93,7 +93,7 @@ pub(crate) fn tanh_fast(x: f64) -> f64 {
     if x.abs() >= TANH_SATURATED {
         1.0f64.copysign(x)
     } else {
-        x.tanh()
+        crate::math::tanh(x)
     }
 }
 
@@ -103,7 +103,7 @@ fn stribeck_skip(coulomb_n: f64, rise_n: f64) -> f64 {
     const UNDERFLOW: f64 = 750.0;
     if coulomb_n > 0.0 && coulomb_n.is_finite() && rise_n > 0.0 {
         let ulp = f64::from_bits(coulomb_n.to_bits() + 1) - coulomb_n;
-        ((rise_n / (0.25 * ulp)).ln() + 1.0).min(UNDERFLOW)
+        (crate::math::ln(rise_n / (0.25 * ulp)) + 1.0).min(UNDERFLOW)
     } else {
         UNDERFLOW
     }
@@ -211,7 +211,7 @@ impl TwoChamberModel {
         let level = if stribeck > self.c.stribeck_skip {
             s.coulomb_friction_n
         } else {
-            s.coulomb_friction_n + self.c.stribeck_rise_n * (-stribeck).exp()
+            s.coulomb_friction_n + self.c.stribeck_rise_n * crate::math::exp(-stribeck)
         };
         s.viscous_damping_n_s_per_m * v + level * tanh_fast(v / s.friction_smoothing_velocity_m_s)
     }
@@ -348,14 +348,15 @@ impl TwoChamberModel {
     /// for chamber volume `chamber_volume_m3` and oil state `s` (density law
     /// `ρ = ρ0 exp(p/βe)`). Its rate is [`Self::oil_inflow_m3_s`] (exactly, in the model).
     pub fn oil_reference_volume_m3(&self, chamber_volume_m3: f64, oil_state_pa: f64) -> f64 {
-        chamber_volume_m3 * (oil_state_pa / self.params.spec.bulk_modulus_pa).exp()
+        chamber_volume_m3 * crate::math::exp(oil_state_pa / self.params.spec.bulk_modulus_pa)
     }
 
     /// The part (m³) of a chamber of volume `chamber_volume_m3` that its oil does not fill at
     /// its pressure `p = f(s)`: `V (1 − exp((s − p)/βe))`, `>= 0`, zero above the floor band.
     pub fn cavitated_volume_m3(&self, chamber_volume_m3: f64, oil_state_pa: f64) -> f64 {
         let p = self.chamber_pressure_pa(oil_state_pa);
-        -chamber_volume_m3 * ((oil_state_pa - p) / self.params.spec.bulk_modulus_pa).exp_m1()
+        -chamber_volume_m3
+            * crate::math::exp_m1((oil_state_pa - p) / self.params.spec.bulk_modulus_pa)
     }
 
     /// Net oil inflows `(into chamber 1, into chamber 2)` as volume at zero gauge pressure per
@@ -368,7 +369,10 @@ impl TwoChamberModel {
         let (p1, p2) = self.chamber_pressures_pa(x);
         let (n1, n2) = self.liquid_inflows_m3_s(self.spool_position_m(x, input), p1, p2);
         let be = s.bulk_modulus_pa;
-        (n1 * (p1 / be).exp(), n2 * (p2 / be).exp())
+        (
+            n1 * crate::math::exp(p1 / be),
+            n2 * crate::math::exp(p2 / be),
+        )
     }
 
     /// Net liquid inflows `(Q1 − QLi − QLe1, −Q2 + QLi − QLe2)` (m³/s) at spool `xv`, `p1`, `p2`.
@@ -402,12 +406,12 @@ impl TwoChamberModel {
         let ds1 = if p1 == x[2] {
             be / v1 * (f.q1 - a1 * v - f.qli - f.qle1)
         } else {
-            be / v1 * (((p1 - x[2]) / be).exp() * (f.q1 - f.qli - f.qle1) - a1 * v)
+            be / v1 * (crate::math::exp((p1 - x[2]) / be) * (f.q1 - f.qli - f.qle1) - a1 * v)
         };
         let ds2 = if p2 == x[3] {
             be / v2 * (-f.q2 + a2 * v + f.qli - f.qle2)
         } else {
-            be / v2 * (((p2 - x[3]) / be).exp() * (-f.q2 + f.qli - f.qle2) + a2 * v)
+            be / v2 * (crate::math::exp((p2 - x[3]) / be) * (-f.q2 + f.qli - f.qle2) + a2 * v)
         };
         (ds1, ds2)
     }

@@ -366,7 +366,7 @@ impl<const L: usize> MetricLanes<L> {
         }
         if let (Some((start, end)), Some(f)) = (self.phase, self.shared.sinusoid_frequency_hz) {
             if time_s >= start && time_s < end {
-                let (sn, cs) = (2.0 * PI * f * time_s).sin_cos();
+                let (sn, cs) = libm::sincos(2.0 * PI * f * time_s);
                 for i in 0..L {
                     self.dft_y[i].0 += position_m[i] * cs;
                     self.dft_y[i].1 -= position_m[i] * sn;
