@@ -10,11 +10,49 @@
 
 use std::hint::black_box;
 
+use vscpid_sim::simd::LaneKernel;
+
 /// Independent lanes of [`divisions`] and [`square_roots`].
 pub const DIVIDER_LANES: usize = 16;
 
-/// `rounds` rounds of one division in each of [`DIVIDER_LANES`] lanes.
+/// `rounds` rounds of one division in each of [`DIVIDER_LANES`] lanes, compiled for the
+/// process's SIMD path ([`vscpid_sim::simd::simd_path`]), as the batches are.
 pub fn divisions(rounds: usize) -> [f64; DIVIDER_LANES] {
+    vscpid_sim::simd::run(Divisions(rounds))
+}
+
+/// `rounds` rounds of one square root in each of [`DIVIDER_LANES`] lanes, compiled for the
+/// process's SIMD path.
+pub fn square_roots(rounds: usize) -> [f64; DIVIDER_LANES] {
+    vscpid_sim::simd::run(SquareRoots(rounds))
+}
+
+/// [`divisions`] as a [`LaneKernel`] (its own lane count).
+struct Divisions(usize);
+
+impl LaneKernel for Divisions {
+    type Output = [f64; DIVIDER_LANES];
+
+    #[inline(always)]
+    fn run_lanes<const IGNORED: usize>(self) -> Self::Output {
+        divisions_with(self.0)
+    }
+}
+
+/// [`square_roots`] as a [`LaneKernel`] (its own lane count).
+struct SquareRoots(usize);
+
+impl LaneKernel for SquareRoots {
+    type Output = [f64; DIVIDER_LANES];
+
+    #[inline(always)]
+    fn run_lanes<const IGNORED: usize>(self) -> Self::Output {
+        square_roots_with(self.0)
+    }
+}
+
+#[inline(always)]
+fn divisions_with(rounds: usize) -> [f64; DIVIDER_LANES] {
     let d: [f64; DIVIDER_LANES] = black_box(core::array::from_fn(|i| 1.0 + 1e-3 * i as f64));
     let mut x = black_box([3.0; DIVIDER_LANES]);
     for _ in 0..rounds {
@@ -25,8 +63,8 @@ pub fn divisions(rounds: usize) -> [f64; DIVIDER_LANES] {
     black_box(x)
 }
 
-/// `rounds` rounds of one square root in each of [`DIVIDER_LANES`] lanes.
-pub fn square_roots(rounds: usize) -> [f64; DIVIDER_LANES] {
+#[inline(always)]
+fn square_roots_with(rounds: usize) -> [f64; DIVIDER_LANES] {
     let d: [f64; DIVIDER_LANES] = black_box(core::array::from_fn(|i| 1.0 + 1e-3 * i as f64));
     let mut x = black_box([3.0; DIVIDER_LANES]);
     for _ in 0..rounds {

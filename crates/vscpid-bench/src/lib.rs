@@ -81,7 +81,7 @@ pub struct HeldLanes<'a, B, const L: usize> {
 }
 
 impl<B: PlantLanes<N, L>, const N: usize, const L: usize> LaneSystem<N, L> for HeldLanes<'_, B, L> {
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, _t: f64, x: &[[f64; L]; N], dx: &mut [[f64; L]; N]) {
         self.lanes.derivatives(x, &self.load_n, None, dx);
     }

@@ -21,6 +21,7 @@ use std::hint::black_box;
 use vscpid_ode::{integrate_rk4_lanes, OdeError};
 use vscpid_plant::{PaperLanes, PaperModel, Plant, PlantLanes, TwoChamberLanes, TwoChamberModel};
 use vscpid_sim::batch::LANES;
+use vscpid_sim::simd::LaneKernel;
 use vscpid_sim::scenario::ScenarioPlants;
 use vscpid_sim::{MetricNeeds, PreparedScenario, Recorder};
 
@@ -136,6 +137,7 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
     ///
     /// # Errors
     /// As [`integrate_rk4_lanes`] (a bad interval or substep count).
+    #[inline(always)]
     pub fn replay(
         &mut self,
         mut at_sample: impl FnMut(usize, &[[f64; L]; 3]),
@@ -164,6 +166,7 @@ impl<B: PlantLanes<N, L>, const N: usize, const L: usize> PlantSide<B, N, L> {
     ///
     /// # Errors
     /// As [`PlantSide::replay`].
+    #[inline(always)]
     pub fn replay_for_timing(&mut self) -> Result<[[f64; L]; N], OdeError> {
         self.replay(|_, out| {
             black_box(out);
@@ -226,14 +229,28 @@ impl PlantSides {
         }
     }
 
-    /// Replays every controller's batch once ([`PlantSide::replay_for_timing`]).
+    /// Replays every controller's batch once ([`PlantSide::replay_for_timing`]), compiled for
+    /// the process's SIMD path ([`vscpid_sim::simd::simd_path`], as the batches are; the
+    /// replay keeps its [`LANES`] lanes on every path).
     ///
     /// # Errors
     /// As [`PlantSide::replay`].
     pub fn replay(&mut self) -> Result<(), OdeError> {
-        match self {
-            Self::Paper(sides) => replay_each(sides),
-            Self::TwoChamber(sides) => replay_each(sides),
+        vscpid_sim::simd::run(Replay(self))
+    }
+}
+
+/// [`PlantSides::replay`] as a [`LaneKernel`]: the path's instructions, [`LANES`] lanes.
+struct Replay<'a>(&'a mut PlantSides);
+
+impl LaneKernel for Replay<'_> {
+    type Output = Result<(), OdeError>;
+
+    #[inline(always)]
+    fn run_lanes<const IGNORED: usize>(self) -> Self::Output {
+        match self.0 {
+            PlantSides::Paper(sides) => replay_each(sides),
+            PlantSides::TwoChamber(sides) => replay_each(sides),
         }
     }
 }
@@ -251,6 +268,7 @@ fn record_each<B: PlantLanes<N, LANES>, const N: usize>(
         .collect()
 }
 
+#[inline(always)]
 fn replay_each<B: PlantLanes<N, LANES>, const N: usize>(
     sides: &mut [PlantSide<B, N, LANES>],
 ) -> Result<(), OdeError> {

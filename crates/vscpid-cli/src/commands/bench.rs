@@ -300,8 +300,9 @@ fn batched_table(repeats: usize) -> Result<String> {
     let mut out = format!(
         "Study throughput: `paper-dynamic`, 1 s simulated, its {} controllers × {LANES} plants \
          (mass, bulk modulus varied), core metrics and outcome, one thread; {}. Batched: \
-         {LANES} runs in lockstep (`vscpid_sim::batch`). Plant side alone: the same batches' \
-         spool hold, RK4 lanes and kinematics (what the batch reads of the outputs), replayed \
+         {} runs in lockstep (`vscpid_sim::batch`, SIMD path {}). Plant side alone: the same \
+         plants' spool hold, RK4 lanes and kinematics (what the batch reads of the outputs) in \
+         batches of {LANES}, compiled for the same path, replayed \
          from the recorded runs (the same states, no sensing, law, metrics, load); per-sample \
          part: batched minus plant side (negative when the replay, compiled apart, is slower \
          than the batch's own plant side: the per-sample part is then too small to see). Divider \
@@ -309,6 +310,8 @@ fn batched_table(repeats: usize) -> Result<String> {
          lane ({DIVIDER_LANES} independent lanes).\n\n",
         builtin("paper-dynamic")?.controllers.len(),
         CLOCK.with(|c| c.get()).name(),
+        vscpid_sim::simd::simd_path().lanes(),
+        vscpid_sim::simd::simd_path(),
         division_s * 1e9,
         root_s * 1e9,
     );
