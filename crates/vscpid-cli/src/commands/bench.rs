@@ -42,7 +42,8 @@ them), averaged over at least 0.25 s per figure; else, or with --wall, the best 
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\n\
 A second table gives the per-run time of study runs (one plant per lane × the controllers), one \
-by one and in lockstep batches (8 lanes, 16 in a build with AVX2), the batches' plant side alone \
+by one and in lockstep batches (16 lanes on the AVX2 path, 8 on the portable one: the machine \
+line names the path, VSCPID_SIMD=portable|avx2|native forces one), the batches' plant side alone \
 (replayed from the recorded runs) and the divider's floor of that plant side, each the least of \
 --repeats interleaved rounds.\n\n\
 --scenario FILE times every controller of a scenario file instead, alone and batched (--json \
