@@ -13,9 +13,11 @@ In one invocation (extends bench/compare_scipy.py, whose SciPy loop and vscpid s
    `-ffp-contract=off`; then the same loop with eq. (3) in vscpid's evaluation order
    (`-DVSCPID_ORDER`, `PaperModel::derivatives`: the same equation, a shorter dependency chain)
    with and without `-ffp-contract=off`. The `-ffp-contract=off` build of vscpid's order does
-   the same IEEE operations as vscpid: its trajectory must agree to the bit. The others round
-   differently (GCC contracts `a*b + c` into FMA instructions by default), so they agree to a
-   tolerance;
+   the same IEEE operations as vscpid but for the reference's `sin` and `cos` (vscpid takes
+   them from the `libm` crate, the same bits on every machine; the C loop from the C library,
+   which may differ in the last bit): its trajectory must agree to within 1e-16 m (about 15 ulps
+   of the 0.05 m amplitude). The others round differently (GCC contracts `a*b + c` into FMA
+   instructions by default), so they agree to a tolerance;
 2. the same loop in Python with numba `@njit` (numba, numpy and scipy are installed into a
    temporary virtual environment when missing; without network the numba row is skipped with a
    message);
@@ -23,9 +25,9 @@ In one invocation (extends bench/compare_scipy.py, whose SciPy loop and vscpid s
    solve_ivp's 1e-3);
 4. vscpid: `vscpid run` for the trajectory, `vscpid bench --scenario FILE --json` for the
    per-run time (thread CPU time; metrics on) and the per-run time of the same run in a
-   lockstep batch of 8 (`batched_run_s`, what a Monte Carlo study of it pays per run);
+   lockstep batch (16 lanes on the AVX2 path, 8 portable; `batched_run_s`, what a Monte Carlo study of it pays per run);
 5. checks that every trajectory agrees with vscpid's (max |dy| <= `--tolerance-m`; the C loop
-   in vscpid's order built with `-ffp-contract=off` exactly), prints per-run times and ratios;
+   in vscpid's order built with `-ffp-contract=off` to 1e-16 m), prints per-run times and ratios;
    exits 1 on disagreement.
 
 Every time is CPU time of the timing thread/process (best of `--repeats`), measured one after the
@@ -535,7 +537,7 @@ def main():
         rows.append(("C loop in vscpid's evaluation order, -O3 -march=native", y_v, t_v, "tol"))
         y_v0, t_v0 = c_loop(tmp, args, ["-DVSCPID_ORDER", "-ffp-contract=off"], "order-nofma")
         rows.append(("C loop in vscpid's evaluation order, -ffp-contract=off", y_v0, t_v0,
-                     "exact"))
+                     "ulps"))
         if HAVE_NUMBA:
             y_nb, t_nb = numba_loop(args)
             rows.append(("numba @njit loop", y_nb, t_nb, "tol"))
@@ -563,10 +565,11 @@ def main():
             else:
                 d = np.abs(y - y_rs)
                 err = float(np.max(d))
-                good = bool(np.array_equal(y, y_rs)) if kind == "exact" else err <= args.tolerance_m
+                bound = {"exact": 0.0, "ulps": 1e-16}.get(kind, args.tolerance_m)
+                good = err <= bound
             ok &= good
-            verdict = ("bit-identical" if kind == "exact" else f"<= {args.tolerance_m:g} m") \
-                if good else "FAIL"
+            verdict = ("FAIL" if not good else "bit-identical" if kind == "exact"
+                       else f"<= {bound:g} m")
             print(f"| {name} | {t * 1e3:.3f} | {t / c_ref:.2f}× | {err:.2e} | {verdict} |")
         print()
         print(f"- agreement: {'PASS' if ok else 'FAIL'}")
