@@ -21,8 +21,8 @@ use std::hint::black_box;
 use vscpid_ode::{integrate_rk4_lanes, OdeError};
 use vscpid_plant::{PaperLanes, PaperModel, Plant, PlantLanes, TwoChamberLanes, TwoChamberModel};
 use vscpid_sim::batch::LANES;
-use vscpid_sim::simd::LaneKernel;
 use vscpid_sim::scenario::ScenarioPlants;
+use vscpid_sim::simd::LaneKernel;
 use vscpid_sim::{MetricNeeds, PreparedScenario, Recorder};
 
 use crate::divider::DividerOps;

@@ -241,10 +241,12 @@ fn time_scenario(s: &Scenario, repeats: usize, json: bool) -> Result<()> {
     if json {
         println!(
             "{{\"scenario\":{:?},\"controllers\":{},\"repeats\":{repeats},\"best_run_s\":{best},\
-             \"batched_run_s\":{batched_json},\"lanes\":{LANES},\
+             \"batched_run_s\":{batched_json},\"lanes\":{},\"simd_path\":\"{}\",\
              \"samples\":{samples},\"simulated_s\":{simulated},\"clock\":{:?}}}",
             s.name,
             s.controllers.len(),
+            vscpid_sim::simd::simd_path().lanes(),
+            vscpid_sim::simd::simd_path(),
             CLOCK.with(|c| c.get()).name()
         );
     } else {
