@@ -214,7 +214,7 @@ fn two_chamber_reference(
         let k = (2.0 / s.oil_density_kg_per_m3).sqrt();
         let pl = s.laminar_pressure_pa;
         if pl > 0.0 {
-            let r = pl.hypot(dp);
+            let r = libm::hypot(pl, dp);
             if r == 0.0 {
                 0.0
             } else {
@@ -247,7 +247,7 @@ fn two_chamber_reference(
     let in1 = [q1, a1 * v, qli, qle1];
     let in2 = [q2, a2 * v, qli, qle2];
     // Liquid enters at `ρ(p)`: the inflows carry `exp((p − s)/βe)` (1 where `p = s`).
-    let (k1, k2) = (((p1 - x[2]) / be).exp(), ((p2 - x[3]) / be).exp());
+    let (k1, k2) = (libm::exp((p1 - x[2]) / be), libm::exp((p2 - x[3]) / be));
     let dp1 = if p1 == x[2] {
         be / v1 * (q1 - a1 * v - qli - qle1)
     } else {
@@ -260,9 +260,9 @@ fn two_chamber_reference(
     };
     let stribeck = (v / s.stribeck_velocity_m_s).powi(2);
     let level =
-        s.coulomb_friction_n + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+        s.coulomb_friction_n + (s.static_friction_n - s.coulomb_friction_n) * libm::exp(-stribeck);
     let friction =
-        s.viscous_damping_n_s_per_m * v + level * (v / s.friction_smoothing_velocity_m_s).tanh();
+        s.viscous_damping_n_s_per_m * v + level * libm::tanh(v / s.friction_smoothing_velocity_m_s);
     let half = s.stroke_m / 2.0;
     let (ks, cs) = (s.end_stop_stiffness_n_per_m, s.end_stop_damping_n_s_per_m);
     let stop = if !s.end_stops {
@@ -409,9 +409,9 @@ fn two_chamber_friction_equals_the_straightforward_curve_bit_for_bit() {
             for w in [v, v + 1.0e-7, -0.0, 0.0] {
                 let stribeck = (w / s.stribeck_velocity_m_s).powi(2);
                 let level = s.coulomb_friction_n
-                    + (s.static_friction_n - s.coulomb_friction_n) * (-stribeck).exp();
+                    + (s.static_friction_n - s.coulomb_friction_n) * libm::exp(-stribeck);
                 let r = s.viscous_damping_n_s_per_m * w
-                    + level * (w / s.friction_smoothing_velocity_m_s).tanh();
+                    + level * libm::tanh(w / s.friction_smoothing_velocity_m_s);
                 let f = m.friction_force_n(w);
                 assert_eq!(f.to_bits(), r.to_bits(), "v = {w}, Fc = {fc}: {f} vs {r}");
             }
