@@ -42,7 +42,8 @@ them), averaged over at least 0.25 s per figure; else, or with --wall, the best 
 --cost-model adds three points each of simulated duration, sample rate, RK4 substeps and model \
 fidelity, and the fitted cost per sample and per substep.\n\n\
 A second table gives the per-run time of study runs (one plant per lane × the controllers), one \
-by one and in lockstep batches (8 lanes, 16 in a build with AVX2), the batches' plant side alone \
+by one and in lockstep batches (16 lanes on the AVX2 path, 8 on the portable one: the machine \
+line names the path, VSCPID_SIMD=portable|avx2|native forces one), the batches' plant side alone \
 (replayed from the recorded runs) and the divider's floor of that plant side, each the least of \
 --repeats interleaved rounds.\n\n\
 --scenario FILE times every controller of a scenario file instead, alone and batched (--json \
@@ -121,17 +122,19 @@ fn machine_info() -> String {
     } else {
         "release"
     };
-    let hint = if vscpid_sim::batch::faster_build_available() {
-        format!(" ({})", vscpid_sim::batch::FASTER_BUILD_HINT)
-    } else {
-        String::new()
+    let path = vscpid_sim::simd::simd_path();
+    let forced = match std::env::var(vscpid_sim::simd::SIMD_ENV) {
+        Ok(v) if !v.trim().is_empty() => format!("{}={v}", vscpid_sim::simd::SIMD_ENV),
+        _ => "the best this CPU has".into(),
     };
     format!(
         "**Machine:** {cpu}, {cores} logical cores, {} kernel {kernel}, load average {load}; \
-         {rustc} (PATH); vscpid {} {profile} build, lanes {} × {LANES}{hint}; clock: {}",
+         {rustc} (PATH); vscpid {} {profile} build; SIMD path {path} ({}, {} lanes per batch; \
+         {forced}); clock: {}",
         std::env::consts::OS,
         env!("CARGO_PKG_VERSION"),
-        vscpid_sim::batch::vector_isa(),
+        path.instructions(),
+        path.lanes(),
         CLOCK.with(|c| c.get()).name(),
     )
 }
@@ -238,10 +241,12 @@ fn time_scenario(s: &Scenario, repeats: usize, json: bool) -> Result<()> {
     if json {
         println!(
             "{{\"scenario\":{:?},\"controllers\":{},\"repeats\":{repeats},\"best_run_s\":{best},\
-             \"batched_run_s\":{batched_json},\"lanes\":{LANES},\
+             \"batched_run_s\":{batched_json},\"lanes\":{},\"simd_path\":\"{}\",\
              \"samples\":{samples},\"simulated_s\":{simulated},\"clock\":{:?}}}",
             s.name,
             s.controllers.len(),
+            vscpid_sim::simd::simd_path().lanes(),
+            vscpid_sim::simd::simd_path(),
             CLOCK.with(|c| c.get()).name()
         );
     } else {
@@ -298,8 +303,9 @@ fn batched_table(repeats: usize) -> Result<String> {
     let mut out = format!(
         "Study throughput: `paper-dynamic`, 1 s simulated, its {} controllers × {LANES} plants \
          (mass, bulk modulus varied), core metrics and outcome, one thread; {}. Batched: \
-         {LANES} runs in lockstep (`vscpid_sim::batch`). Plant side alone: the same batches' \
-         spool hold, RK4 lanes and kinematics (what the batch reads of the outputs), replayed \
+         {} runs in lockstep (`vscpid_sim::batch`, SIMD path {}). Plant side alone: the same \
+         plants' spool hold, RK4 lanes and kinematics (what the batch reads of the outputs) in \
+         batches of {LANES}, compiled for the same path, replayed \
          from the recorded runs (the same states, no sensing, law, metrics, load); per-sample \
          part: batched minus plant side (negative when the replay, compiled apart, is slower \
          than the batch's own plant side: the per-sample part is then too small to see). Divider \
@@ -307,6 +313,8 @@ fn batched_table(repeats: usize) -> Result<String> {
          lane ({DIVIDER_LANES} independent lanes).\n\n",
         builtin("paper-dynamic")?.controllers.len(),
         CLOCK.with(|c| c.get()).name(),
+        vscpid_sim::simd::simd_path().lanes(),
+        vscpid_sim::simd::simd_path(),
         division_s * 1e9,
         root_s * 1e9,
     );

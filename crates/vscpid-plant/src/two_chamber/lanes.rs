@@ -197,6 +197,7 @@ impl<const L: usize> TwoChamberLanes<L> {
     }
 
     /// Holds spool command `spool_m[i]` (m) in lane `i` over the next sample interval.
+    #[inline(always)]
     pub fn hold_spool(&mut self, spool_m: &[f64; L]) {
         for (i, &u) in spool_m.iter().enumerate() {
             self.command[i] = self.models[i].limit(u);
@@ -205,7 +206,7 @@ impl<const L: usize> TwoChamberLanes<L> {
 
     /// `dx = f(x)` of every lane under the held spool commands with load force `load_n[i]` (N):
     /// `Plant::derivatives` of each lane's model (the model does not use the load's rate).
-    #[inline]
+    #[inline(always)]
     pub fn derivatives(&self, x: &[[f64; L]; 6], load_n: &[f64; L], dx: &mut [[f64; L]; 6]) {
         let mut p1 = [0.0; L];
         let mut p2 = [0.0; L];
@@ -342,11 +343,11 @@ impl<const L: usize> TwoChamberLanes<L> {
             // with the same `βe/V` quotient.
             let (be, v) = (self.be[i], x[1][i]);
             if p1[i] != x[2][i] {
-                let factor = ((p1[i] - x[2][i]) / be).exp();
+                let factor = crate::math::exp((p1[i] - x[2][i]) / be);
                 dx[2][i] = r1[i] * (factor * (q1[i] - qli[i] - qle1[i]) - self.a1[i] * v);
             }
             if p2[i] != x[3][i] {
-                let factor = ((p2[i] - x[3][i]) / be).exp();
+                let factor = crate::math::exp((p2[i] - x[3][i]) / be);
                 dx[3][i] = r2[i] * (factor * (-q2[i] + qli[i] - qle2[i]) + self.a2[i] * v);
             }
         }
@@ -362,6 +363,7 @@ impl<const L: usize> TwoChamberLanes<L> {
     /// `Plant::outputs` in the passes of [`Self::derivatives`] (spool position, chamber
     /// pressures, end stops and the friction's arguments vectorised; the friction per lane; the
     /// acceleration and the load pressure of eq. (1) vectorised).
+    #[inline(always)]
     pub fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         let xv = self.spool_positions(&x[4]);
         let mut p1 = [0.0; L];
@@ -471,7 +473,7 @@ impl<const L: usize> TwoChamberLanes<L> {
         let level = if st > self.skip[i] {
             self.fc[i]
         } else {
-            self.fc[i] + self.rise[i] * (-st).exp()
+            self.fc[i] + self.rise[i] * crate::math::exp(-st)
         };
         self.visc[i] * v + level * tanh_fast(z)
     }
@@ -504,10 +506,12 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
         )
     }
 
+    #[inline(always)]
     fn hold_spool(&mut self, spool_m: &[f64; L]) {
         TwoChamberLanes::hold_spool(self, spool_m);
     }
 
+    #[inline(always)]
     fn derivatives(
         &self,
         x: &[[f64; L]; 6],
@@ -518,6 +522,7 @@ impl<const L: usize> PlantLanes<6, L> for TwoChamberLanes<L> {
         TwoChamberLanes::derivatives(self, x, load_n, dx);
     }
 
+    #[inline(always)]
     fn outputs(&self, x: &[[f64; L]; 6], load_n: &[f64; L], out: &mut [PlantOutputs; L]) {
         TwoChamberLanes::outputs(self, x, load_n, out);
     }
