@@ -214,7 +214,7 @@ impl Linearised {
 }
 
 /// A plant's linearised frequency response from the spool command to the position, for both
-/// directions, on [`POINTS`] log-spaced frequencies up to the scenario's Nyquist frequency.
+/// directions, on 2000 log-spaced frequencies up to the scenario's Nyquist frequency.
 /// It does not depend on the controller: one is computed per plant and reused for every
 /// candidate.
 #[derive(Clone, Debug)]
