@@ -15,7 +15,7 @@
 //! metres of spool: inside the boundary layer the switching term feeds back the acceleration
 //! with the gain `h/w`, which adds `h·Kv·ω_h/(2w)` to the damping ratio of the hydraulic
 //! resonance, 0.5 at `w_ref`. Other keys default to `[start/10, 10·start]`; for VSCPID with
-//! Theorem 1 enforced, [`crate::tune`] raises `h`'s lower bound to the theorem's `h_min`.
+//! Theorem 1 enforced, [`crate::tune()`] raises `h`'s lower bound to the theorem's `h_min`.
 
 use std::collections::BTreeMap;
 use vscpid_identify::params::FitParameter;
