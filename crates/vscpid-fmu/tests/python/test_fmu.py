@@ -112,11 +112,30 @@ def test_fmpy_command_line_simulate_matches_vscpid_run(ws, tmp_path):
     assert np.max(np.abs(data["position_m"] - run["position_m"])) <= 1e-9
 
 
-def reference(t):
-    """paper-dynamic's x1d = 0.05 sin(2 pi t) and its derivatives (docs/scenarios.md)."""
+def _matching(value, f, target):
+    """The double nearest `value` (within 4 ulps) for which `f` gives `target` exactly, or
+    `value` when none does."""
+    for k in range(5):
+        for sign in (1, -1):
+            cand = value
+            for _ in range(k):
+                cand = math.nextafter(cand, sign * math.inf)
+            if f(cand) == target:
+                return cand
+    return value
+
+
+def reference(t, run=None, k=None):
+    """paper-dynamic's x1d = 0.05 sin(2 pi t) and its derivatives (docs/scenarios.md), in the
+    operation order of vscpid_sim::reference. vscpid takes sin and cos from the `libm` crate
+    (the same bits on every CPU), Python from the C library: the two differ in the last bit
+    at a few instants, so with `run` (the loop's CSV) sin and cos are the doubles nearest
+    Python's that give the loop's own reference position and velocity exactly."""
     w = 2.0 * math.pi
     s, c = math.sin(w * t), math.cos(w * t)
-    # The same operation order as vscpid_sim::reference (so the same bits).
+    if run is not None:
+        s = _matching(s, lambda x: 0.05 * x, run["reference_m"][k])
+        c = _matching(c, lambda x: 0.05 * w * x, run["reference_velocity_m_s"][k])
     return [0.05 * s, 0.05 * w * c, -0.05 * w * w * s, -0.05 * w * w * w * c]
 
 
@@ -152,6 +171,7 @@ def test_plant_driven_by_controller_reproduces_the_loop(ws, model, controller, v
     computes them), so each step ends exactly on the loop's next sample instant."""
     _, plant = slave(ws.fmu("plant", model, None, variant), "plant")
     _, ctrl = slave(ws.fmu("controller", model, controller, variant), "controller")
+    run = ws.run_csv(model, controller, variant)
     # The plant starts at rest holding the load set before the end of initialization.
     plant.setupExperiment(startTime=0.0)
     plant.enterInitializationMode()
@@ -166,7 +186,7 @@ def test_plant_driven_by_controller_reproduces_the_loop(ws, model, controller, v
         f, df = load(t, variant)
         plant.setReal([PLANT_LOAD, PLANT_LOAD_RATE], [f, df])
         y = plant.getReal([PLANT_POSITION, PLANT_VELOCITY, PLANT_ACCELERATION])
-        ctrl.setReal(CONTROLLER_INPUTS, reference(t) + y)
+        ctrl.setReal(CONTROLLER_INPUTS, reference(t, run, k) + y)
         ctrl.doStep(t, step)
         (u,) = ctrl.getReal([CONTROLLER_U])
         positions.append(y[0])
