@@ -180,7 +180,15 @@ pub fn tune_controller<'py>(
         .map_err(runtime_error)?;
     // Ctrl-C raises KeyboardInterrupt at once (the tuning ends in the background).
     let r = crate::interrupt::run_detached(py, move || {
-        pool.install(|| tune(&base, &spread, &options, Some(&vscpid_paper::theorem1_margins), &|_| {}))
+        pool.install(|| {
+            tune(
+                &base,
+                &spread,
+                &options,
+                Some(&vscpid_paper::theorem1_margins),
+                &|_| {},
+            )
+        })
     })?
     .map_err(tune_error)?;
     let d = PyDict::new(py);
