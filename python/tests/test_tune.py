@@ -35,9 +35,10 @@ def test_the_spool_limit_binds_against_the_unconstrained_optimum():
 
 
 def test_a_study_spread_tunes_out_of_sample(tmp_path):
+    # With margins on every plant the loop's gain stays low; the feedforward supplies the speed.
     r = vscpid.tune(
         vscpid.Scenario.builtin("paper-dynamic"),
-        ["kp", "kd"],
+        ["kp", "kd", "velocity_feedforward"],
         controller="PID",
         study=REPO / "examples" / "tune-twochamber.toml",
         plants=4,
@@ -48,7 +49,7 @@ def test_a_study_spread_tunes_out_of_sample(tmp_path):
     assert r.evaluations["tuned_out_of_sample"]["plants"] == 8
     assert r.out_of_sample_objective < r.start_out_of_sample_objective
     assert 0.0 <= r.met_out_of_sample() <= 1.0
-    assert len(r.history) >= 2 and r.history[0]["values"] == [1000.0, 80.0]
+    assert len(r.history) >= 2 and r.history[0]["values"] == [1000.0, 80.0, 0.0]
 
 
 def test_identify_then_tune_on_the_identified_intervals():
