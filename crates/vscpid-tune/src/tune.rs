@@ -316,7 +316,10 @@ impl Evaluator<'_> {
             let pm = (lm.phase_margin_deg - l.phase_margin_deg) / l.phase_margin_deg.max(1e-9);
             [gm, pm].map(|m| if m.is_nan() { -1.0 } else { m })
         };
-        let spec = &self.keys.apply(self.center, values)?.controllers[idx];
+        // The candidate on the spread's nominal plant: its controller (the same on every
+        // plant), Theorem 1 and the reported margins.
+        let center = self.keys.apply(self.center, values)?;
+        let spec = &center.controllers[idx];
         let extra: Vec<[f64; 2]> = plants
             .margin_only
             .par_iter()
@@ -352,7 +355,7 @@ impl Evaluator<'_> {
         // Theorem 1 (VSCPID), on the nominal plant.
         if self.vs_law {
             if let Some(th) = self.theorem1 {
-                let m = th(&self.keys.apply(self.center, values)?, idx)
+                let m = th(&center, idx)
                     .map(|m| m.iter().fold(f64::INFINITY, |a, b| a.min(*b)))
                     .unwrap_or(f64::NEG_INFINITY);
                 let m = if m.is_nan() {
@@ -377,7 +380,7 @@ impl Evaluator<'_> {
         }
         // The linearised margins of the spread's nominal plant, as reported.
         let linear = match &self.center_response {
-            Some(r) => r.margins(&self.keys.apply(self.center, values)?.controllers[idx]),
+            Some(r) => r.margins(spec),
             None => None,
         };
         if on[5] && pass[5] == 0.0 {

@@ -9,6 +9,22 @@ use vscpid_study::sim::MetricKind;
 use vscpid_tune::constraints::{ConstraintObserver, PlantLimits};
 use vscpid_tune::{tune, Enforce, Limits, PlantSpread, TuneError, TuneOptions};
 
+/// examples/tune-twochamber.toml: its scenario and the plant spread of its `[montecarlo]`
+/// tables.
+fn example_study() -> (vscpid_sim::scenario::Scenario, PlantSpread) {
+    let study = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/tune-twochamber.toml"),
+    )
+    .unwrap();
+    let parsed =
+        vscpid_study::sim::parse_study_scenario(&study, "tune-twochamber.toml", None).unwrap();
+    (
+        parsed.scenario,
+        PlantSpread::Study(Box::new(parsed.montecarlo)),
+    )
+}
+
 fn opts(controller: &str, keys: &[&str], enforce: Enforce) -> TuneOptions {
     TuneOptions {
         controller: Some(controller.into()),
@@ -146,14 +162,7 @@ fn a_two_sample_delay_lowers_the_tuned_gain_and_the_margins() {
     ignore = "minutes in a debug build; CI runs it with --release"
 )]
 fn tuned_pid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains() {
-    let study = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../examples/tune-twochamber.toml"),
-    )
-    .unwrap();
-    let parsed =
-        vscpid_study::sim::parse_study_scenario(&study, "tune-twochamber.toml", None).unwrap();
-    let spread = PlantSpread::Study(Box::new(parsed.montecarlo));
+    let (scenario, spread) = example_study();
     // Tuned with the velocity feedforward: a loop robust on every plant of the spread has
     // a low crossover (the resonance at the valve's null is lightly damped on the low-leakage
     // plants), and the feedforward supplies the speed the loop cannot.
@@ -163,7 +172,7 @@ fn tuned_pid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gains()
         evaluations: 60,
         ..opts("PID", &["kp", "kd", "velocity_feedforward"], Enforce::ALL)
     };
-    let r = tune(&parsed.scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
+    let r = tune(&scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
     let met = r.best_out_of_sample.all_met_fraction;
     eprintln!(
         "PID {:?}: rmse in-sample {} (start {}), out-of-sample {} (start {}); every constraint met on {:.1} % of 200 out-of-sample plants",
@@ -258,14 +267,7 @@ fn tuned_vscpid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gain
     // The scenario's VSCPID (the paper's gains with a 1 m/s² boundary layer) chatters the
     // spool at its stops; tuned with Theorem 1 enforced (`h` kept above the theorem's
     // `h_min`), the boundary layer widens until the switching term stays smooth.
-    let study = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../examples/tune-twochamber.toml"),
-    )
-    .unwrap();
-    let parsed =
-        vscpid_study::sim::parse_study_scenario(&study, "tune-twochamber.toml", None).unwrap();
-    let spread = PlantSpread::Study(Box::new(parsed.montecarlo));
+    let (scenario, spread) = example_study();
     let o = TuneOptions {
         plants: 64,
         out_of_sample: 200,
@@ -276,7 +278,7 @@ fn tuned_vscpid_meets_every_constraint_out_of_sample_and_beats_the_scenario_gain
             Enforce::ALL,
         )
     };
-    let r = tune(&parsed.scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
+    let r = tune(&scenario, &spread, &o, Some(&theorem1), &|_| {}).unwrap();
     let met = r.best_out_of_sample.all_met_fraction;
     eprintln!(
         "VSCPID {:?}: rmse in-sample {} (start {}), out-of-sample {} (start {}); every constraint met on {:.1} % of 200 out-of-sample plants (start {:.1} %)",
