@@ -128,6 +128,12 @@ impl Instance {
         Err(e)
     }
 
+    /// Moves the instance to the FMI error state after a call the C API refused (§2.1.3: from
+    /// there only `fmi2Reset`, `fmi2FreeInstance`, a stored state and the get functions help).
+    pub fn enter_error_state(&mut self) {
+        self.mode = Mode::Error;
+    }
+
     /// `fmi2SetupExperiment`: the start time and, for the loop, the run length (`stopTime`
     /// sets `duration_s`).
     ///
@@ -510,13 +516,13 @@ impl Instance {
         }
     }
 
-    /// Restores `snapshot` (`fmi2SetFMUstate`).
+    /// Restores `snapshot` (`fmi2SetFMUstate`; also the way out of [`Mode::Error`]).
     ///
     /// # Errors
-    /// A snapshot of another FMU.
+    /// A snapshot of another FMU (the instance is then in [`Mode::Error`]).
     pub fn restore(&mut self, snapshot: &Instance) -> Result<(), CallError> {
         if snapshot.config.guid() != self.config.guid() {
-            return Err(CallError::error(
+            return self.fail(CallError::error(
                 "fmi2SetFMUstate: the state belongs to another FMU",
             ));
         }
@@ -529,7 +535,7 @@ impl Instance {
 // the core's state; a controller replays its updates, the loop its samples (both deterministic,
 // so the restored instance is bit-identical to the serialized one).
 
-const MAGIC: &[u8; 8] = b"VSCPIDS1";
+const MAGIC: &[u8; 8] = b"VSCPIDS2";
 
 struct Writer(Vec<u8>);
 
@@ -615,9 +621,10 @@ impl Instance {
             None => w.u64(0),
             Some(Core::Plant(c)) => {
                 w.u64(1);
-                w.u64(c.state().len() as u64);
-                for x in c.state() {
-                    w.f64(*x);
+                let state = c.state();
+                w.u64(state.len() as u64);
+                for x in state {
+                    w.f64(x);
                 }
             }
             Some(Core::Controller(c)) => {

@@ -4,8 +4,20 @@
 //! `rk4_substeps_per_step` equal RK4 steps whose last one ends exactly at `t + h`
 //! ([`vscpid_ode::integrate_rk4`]), under the spool command held over the step (zero-order hold)
 //! and the load `FL + FL' (τ - t)` (first-order hold from the inputs `load_force_n` and
-//! `load_force_rate_n_per_s`; with `FL' = 0` a zero-order hold). The outputs are evaluated from
-//! the state and the current inputs when they are read (`Plant::outputs`).
+//! `load_force_rate_n_per_s`; with `FL' = 0`, the default, a zero-order hold). The outputs are
+//! evaluated from the state and the current inputs when they are read (`Plant::outputs`).
+//!
+//! **The load alone determines the motion.** The state remembers the load it was integrated
+//! to (`FL + FL' h` at the end of a step). When the input `load_force_n` differs from it, the
+//! load has jumped, and the state takes the jump the plant's physics gives
+//! ([`Plant::apply_load_jump`], as `vscpid run` does for an ideal load step): for the paper
+//! model, whose third-order state `[y, y', y'']` carries `FL` inside `y''`, `y''` jumps by
+//! `-ΔFL/M` at fixed `(y, y', pL)`, so that the load pressure — the physical state — is
+//! continuous; the two-chamber model's pressures are states already (no jump). A master that
+//! sets only the load force, held between communication points, therefore gets the motion of
+//! that piecewise-constant load exactly (up to the integrator), without the rate input. A
+//! difference within `1e-9` of the load's magnitude (the rounding of a master's own ramp
+//! values) is taken as continuity, not as a jump.
 
 use vscpid_ode::{integrate_rk4, OdeError, OdeSystem};
 use vscpid_plant::{
@@ -38,9 +50,25 @@ impl<P: Plant<N>, const N: usize> OdeSystem<N> for HeldInputs<'_, P> {
 pub(crate) struct State<P, const N: usize> {
     plant: P,
     x: [f64; N],
+    /// The load (N) the state `x` is current with.
+    load_n: f64,
+}
+
+/// `true` when `new` differs from `held` by more than rounding (see the module docs).
+fn is_jump(held: f64, new: f64) -> bool {
+    (new - held).abs() > 1e-9 * held.abs().max(new.abs())
 }
 
 impl<P: Plant<N>, const N: usize> State<P, N> {
+    /// The state under the load `load_n` (after the jump from the load it is current with).
+    fn at_load(&self, load_n: f64) -> [f64; N] {
+        let mut x = self.x;
+        if is_jump(self.load_n, load_n) {
+            self.plant.apply_load_jump(&mut x, load_n - self.load_n);
+        }
+        x
+    }
+
     fn step(
         &mut self,
         t: f64,
@@ -53,10 +81,11 @@ impl<P: Plant<N>, const N: usize> State<P, N> {
             input: *input,
             start_s: t,
         };
-        let mut x = self.x;
+        let mut x = self.at_load(input.load_force_n);
         match integrate_rk4(&sys, t, t + h, substeps, &mut x) {
             Ok(()) => {
                 self.x = x;
+                self.load_n = input.load_force_n + input.load_force_rate_n_per_s * h;
                 Ok(())
             }
             Err(OdeError::NonFinite { time_s, component }) => {
@@ -114,7 +143,11 @@ impl PlantCore {
                     })?;
                 let plant = PaperModel::new(params);
                 let x = plant.rest_state(y0, input.load_force_n);
-                Self::Paper(State { plant, x })
+                Self::Paper(State {
+                    plant,
+                    x,
+                    load_n: input.load_force_n,
+                })
             }
             PlantModelKind::Twochamber => {
                 let params = TwoChamberParams::try_new(s.plant.twochamber).map_err(|source| {
@@ -125,7 +158,11 @@ impl PlantCore {
                 })?;
                 let plant = TwoChamberModel::new(params);
                 let x = plant.rest_state(y0, input.load_force_n);
-                Self::TwoChamber(State { plant, x })
+                Self::TwoChamber(State {
+                    plant,
+                    x,
+                    load_n: input.load_force_n,
+                })
             }
         })
     }
@@ -144,36 +181,40 @@ impl PlantCore {
         }
     }
 
+    /// The outputs under the current inputs (a load changed since the last step counts as
+    /// its jump).
     pub(crate) fn outputs(&self, input: &PlantInput) -> PlantOutputs {
         match self {
-            Self::Paper(s) => s.plant.outputs(&s.x, input),
-            Self::TwoChamber(s) => s.plant.outputs(&s.x, input),
+            Self::Paper(s) => s.plant.outputs(&s.at_load(input.load_force_n), input),
+            Self::TwoChamber(s) => s.plant.outputs(&s.at_load(input.load_force_n), input),
         }
     }
 
-    /// The state vector.
-    pub(crate) fn state(&self) -> &[f64] {
+    /// The state vector followed by the load it is current with.
+    pub(crate) fn state(&self) -> Vec<f64> {
         match self {
-            Self::Paper(s) => &s.x,
-            Self::TwoChamber(s) => &s.x,
+            Self::Paper(s) => s.x.iter().copied().chain([s.load_n]).collect(),
+            Self::TwoChamber(s) => s.x.iter().copied().chain([s.load_n]).collect(),
         }
     }
 
-    /// Replaces the state vector (`false` if the length is wrong).
+    /// Replaces the state vector and its load (as [`PlantCore::state`] gives them; `false` if
+    /// the length is wrong).
     pub(crate) fn set_state(&mut self, x: &[f64]) -> bool {
+        fn set<P, const N: usize>(s: &mut State<P, N>, x: &[f64]) -> bool {
+            let Some((load, state)) = x.split_last() else {
+                return false;
+            };
+            if state.len() != N {
+                return false;
+            }
+            s.x.copy_from_slice(state);
+            s.load_n = *load;
+            true
+        }
         match self {
-            Self::Paper(s) => {
-                s.x.len() == x.len() && {
-                    s.x.copy_from_slice(x);
-                    true
-                }
-            }
-            Self::TwoChamber(s) => {
-                s.x.len() == x.len() && {
-                    s.x.copy_from_slice(x);
-                    true
-                }
-            }
+            Self::Paper(s) => set(s, x),
+            Self::TwoChamber(s) => set(s, x),
         }
     }
 }

@@ -119,7 +119,9 @@ fn stop_time_sets_the_loop_duration() {
 
 /// A Gauss–Seidel master over the plant and controller parts: at each sample the controller
 /// takes the reference and the plant's outputs and steps, then the plant steps under its `u`.
-fn co_simulate(s: &Scenario, controller: &str) -> Vec<f64> {
+/// A Gauss–Seidel master of the plant and controller parts; `with_rate`: it also sets the
+/// load's rate `load_force_rate_n_per_s` (else the load force alone, as FMI masters do).
+fn co_simulate(s: &Scenario, controller: &str, with_rate: bool) -> Vec<f64> {
     let reference = s.build_reference().unwrap();
     let disturbance = s.build_disturbance();
     let (f0, _) = disturbance.evaluate(&Default::default());
@@ -142,9 +144,11 @@ fn co_simulate(s: &Scenario, controller: &str) -> Vec<f64> {
             ..Default::default()
         });
         plant.set(plant_vr::LOAD_FORCE, Value::Real(f)).unwrap();
-        plant
-            .set(plant_vr::LOAD_FORCE_RATE, Value::Real(df))
-            .unwrap();
+        if with_rate {
+            plant
+                .set(plant_vr::LOAD_FORCE_RATE, Value::Real(df))
+                .unwrap();
+        }
         let y = [
             real(&mut plant, plant_vr::POSITION),
             real(&mut plant, plant_vr::VELOCITY),
@@ -196,7 +200,7 @@ fn plant_driven_by_the_controller_part_reproduces_the_loop() {
     for (controller, index) in [("VSCPID", 2), ("PID", 0)] {
         let s = scenario(PlantModelKind::Twochamber, 2.0);
         let w = worst(
-            &co_simulate(&s, controller),
+            &co_simulate(&s, controller, true),
             &recorded(&s, index),
             usize::MAX,
         );
@@ -209,15 +213,52 @@ fn plant_driven_by_the_controller_part_reproduces_the_loop() {
         force_n: 2000.0,
         ramp_s: 0.0,
     }];
-    let w = worst(&co_simulate(&s, "VSCPID"), &recorded(&s, 2), usize::MAX);
+    let w = worst(
+        &co_simulate(&s, "VSCPID", true),
+        &recorded(&s, 2),
+        usize::MAX,
+    );
     assert!(w <= 1e-12, "paper, constant load: {w}");
     // paper-dynamic on the paper model up to the load ramp. From there the two differ by design:
     // eq. (3) takes FL', and the loop, evaluating the load inside the RK4 stages, sees the ramp's
     // rate already at the last stage of [0.9999, 1] s (t = 1 s exactly), which no master holding
     // inputs from the step's start can give (docs/fmu.md).
     let s = scenario(PlantModelKind::Paper, 1.2);
-    let w = worst(&co_simulate(&s, "VSCPID"), &recorded(&s, 2), 10_001);
+    let w = worst(&co_simulate(&s, "VSCPID", true), &recorded(&s, 2), 10_001);
     assert!(w <= 1e-12, "paper, before the load: {w}");
+}
+
+#[test]
+fn a_load_step_given_as_the_force_alone_gives_the_loops_motion() {
+    // paper-dynamic with an ideal 2 kN step at 1 s (ramp_s = 0): the master sets the spool and
+    // the load force, never its rate. The plant part takes the change of the held load as the
+    // jump of the physics (the paper model's y'' by -ΔF/M at a continuous load pressure), as
+    // the loop does at the step's instant, so the trajectories agree through the step.
+    for (model, controller, index) in [
+        (PlantModelKind::Paper, "VSCPID", 2),
+        (PlantModelKind::Paper, "PID", 0),
+        (PlantModelKind::Twochamber, "VSCPID", 2),
+    ] {
+        let mut s = scenario(model, 2.0);
+        s.disturbance = vec![vscpid_sim::disturbance::DisturbanceSpec::LoadStep {
+            time_s: 1.0,
+            force_n: 2000.0,
+            ramp_s: 0.0,
+        }];
+        let rec = recorded(&s, index);
+        let positions = co_simulate(&s, controller, false);
+        let w = worst(&positions, &rec, usize::MAX);
+        assert!(w <= 1e-7, "{model:?} {controller}: {w} m");
+        // The step moved the rod: the agreement is not that of two runs without a load.
+        let mut unloaded = s.clone();
+        unloaded.disturbance.clear();
+        let free = worst(&positions, &recorded(&unloaded, index), usize::MAX);
+        assert!(
+            free > 1e3 * w.max(1e-12),
+            "{model:?} {controller}: {free} m"
+        );
+        eprintln!("{model:?} {controller}: max |dy| = {w:.3e} m (load effect {free:.3e} m)");
+    }
 }
 
 #[test]

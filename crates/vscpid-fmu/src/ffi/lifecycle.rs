@@ -1,8 +1,7 @@
 //! Instance life cycle: `fmi2Instantiate`, `fmi2FreeInstance`, `fmi2SetDebugLogging`,
 //! `fmi2SetupExperiment`, initialization mode, `fmi2Terminate`, `fmi2Reset`.
 
-use std::ffi::{c_char, c_int, c_void};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::{c_char, c_int};
 
 use super::*;
 
@@ -22,13 +21,14 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: Fmi2Boolean,
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
-    let r = catch_unwind(|| {
+    let r = quiet::catch(|| {
         if functions.is_null() {
             return std::ptr::null_mut();
         }
         // SAFETY: non-null and, per FMI 2.0, valid while the instance lives; fields are read
         // by value.
         let (logger, env) = unsafe { ((*functions).logger, (*functions).component_environment) };
+        let env = env.expose_provenance();
         // SAFETY: FMI strings are NUL-terminated or null.
         let name = unsafe { opt_str(instance_name) }.unwrap_or("vscpid");
         let cname = c_string(name);
@@ -50,31 +50,24 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 Ok(c) => c,
                 Err(e) => return fail(&format!("fmi2Instantiate: {e}")),
             };
-        let comp = Box::new(Component {
+        registry::add_component(Component {
             instance: Instance::new(config),
             name: cname.clone(),
             logger,
             env,
             debug: logging_on != 0,
             categories: None,
-        });
-        Box::into_raw(comp).cast::<c_void>()
+        })
     });
     r.unwrap_or(std::ptr::null_mut())
 }
 
-/// `fmi2FreeInstance`.
-///
-/// # Safety
-/// `c` is null or an instance from `fmi2Instantiate` not yet freed.
+/// `fmi2FreeInstance`: a handle that is not live (null, already freed, foreign) is ignored.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
-    if c.is_null() {
-        return;
+pub extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
+    if let Some(comp) = registry::remove_component(c) {
+        let _ = quiet::catch(AssertUnwindSafe(move || drop(comp)));
     }
-    // SAFETY: `c` came from `Box::into_raw` in `fmi2Instantiate` and is freed once.
-    let comp = unsafe { Box::from_raw(c.cast::<Component>()) };
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(comp)));
 }
 
 /// `fmi2SetDebugLogging`.

@@ -16,7 +16,8 @@
 #![allow(unsafe_code)]
 
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::panic::AssertUnwindSafe;
+use std::sync::PoisonError;
 
 use crate::config::{path_from_uri, FmuConfig};
 use crate::instance::Instance;
@@ -47,12 +48,15 @@ pub struct Fmi2CallbackFunctions {
     component_environment: *mut c_void,
 }
 
-/// What the C side holds behind an `fmi2Component`.
+/// What the C side holds behind an `fmi2Component` (in the [`registry`], never behind the
+/// handle itself).
 struct Component {
     instance: Instance,
     name: CString,
     logger: Option<Logger>,
-    env: *mut c_void,
+    /// The host's `componentEnvironment`, passed back to the logger as given (an address, never
+    /// dereferenced here).
+    env: usize,
     /// `fmi2SetDebugLogging` / `loggingOn`: the enabled categories (`None`: all).
     debug: bool,
     categories: Option<Vec<String>>,
@@ -80,8 +84,12 @@ impl Component {
         log_to(self.logger, self.env, &self.name, status, category, message);
     }
 
-    /// Logs a failure and returns its status.
-    fn report(&self, e: &CallError) -> Fmi2Status {
+    /// Logs a failure and returns its status; `fmi2Error` or worse moves the instance to the
+    /// FMI error state.
+    fn report(&mut self, e: &CallError) -> Fmi2Status {
+        if e.status >= Status::Error {
+            self.instance.enter_error_state();
+        }
         self.log(
             e.status,
             category_of(e.status).unwrap_or("logStatusError"),
@@ -97,7 +105,7 @@ fn c_string(s: &str) -> CString {
 
 fn log_to(
     logger: Option<Logger>,
-    env: *mut c_void,
+    env: usize,
     name: &CStr,
     status: Status,
     category: &str,
@@ -111,7 +119,7 @@ fn log_to(
     // format so that no `%` in it is interpreted.
     unsafe {
         logger(
-            env,
+            std::ptr::with_exposed_provenance_mut::<c_void>(env),
             name.as_ptr(),
             status as c_int,
             category.as_ptr(),
@@ -121,45 +129,41 @@ fn log_to(
     }
 }
 
-/// Runs `f` on the component behind `c`, catching panics.
+/// Runs `f` on the component behind the handle `c`, catching panics.
+///
+/// `c` is looked up in the [`registry`]: a null, freed or foreign handle is `fmi2Error` (there
+/// is no instance to log it through) and is never dereferenced.
 fn with_component(
     c: Fmi2Component,
     call: &str,
     f: impl FnOnce(&mut Component) -> Fmi2Status,
 ) -> Fmi2Status {
-    if c.is_null() {
+    let Some(component) = registry::component(c) else {
         return ERROR;
-    }
-    // SAFETY: a non-null `fmi2Component` is a pointer this library returned from
-    // `fmi2Instantiate` (`Box::into_raw`) and has not freed; the host calls one instance from
-    // one thread at a time (FMI 2.0 §2.1.4), so this is the only reference.
-    let comp = unsafe { &mut *c.cast::<Component>() };
+    };
+    // A panic inside `f` poisons the lock; the instance is reset below, so the data is usable.
+    let mut guard = component.lock().unwrap_or_else(PoisonError::into_inner);
+    let comp = &mut *guard;
     if comp.enabled("logCalls") {
         comp.log(Status::Ok, "logCalls", call);
     }
-    let result = catch_unwind(AssertUnwindSafe(|| f(&mut *comp)));
+    let result = quiet::catch(AssertUnwindSafe(|| f(&mut *comp)));
     match result {
         Ok(status) => status,
-        Err(payload) => {
-            let what = payload
-                .downcast_ref::<&str>()
-                .map(|s| (*s).to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            // The instance may be half-updated: back to its start values (Instantiated), so
-            // that nothing computed from a broken state is ever returned.
+        Err(what) => {
+            // The instance may be half-updated: back to its start values, then in the error
+            // state, so that nothing computed from a broken state is ever returned and only
+            // fmi2Reset (or a stored state) continues.
             comp.instance.reset();
-            comp.log(
-                Status::Error,
-                "logStatusError",
-                &format!("{call}: internal error ({what}); the instance was reset"),
-            );
-            ERROR
+            comp.report(&CallError::error(format!(
+                "{call}: internal error ({what}); the instance was reset and is in the error \
+                 state"
+            )))
         }
     }
 }
 
-fn status_of(comp: &Component, r: Result<(), CallError>) -> Fmi2Status {
+fn status_of(comp: &mut Component, r: Result<(), CallError>) -> Fmi2Status {
     match r {
         Ok(()) => OK,
         Err(e) => comp.report(&e),
@@ -190,6 +194,8 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 }
 
 mod lifecycle;
+mod quiet;
+mod registry;
 mod state;
 mod step;
 mod values;

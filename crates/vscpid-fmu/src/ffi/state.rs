@@ -1,72 +1,76 @@
-//! FMU state: `fmi2GetFMUstate`, `fmi2SetFMUstate`, `fmi2FreeFMUstate` (a state is a boxed
-//! copy of the [`Instance`]), and its serialisation (`Instance::serialize`).
+//! FMU state: `fmi2GetFMUstate`, `fmi2SetFMUstate`, `fmi2FreeFMUstate` (a state is a copy of
+//! the [`Instance`] kept in the [`registry`] under a handle), and its serialisation
+//! (`Instance::serialize`).
 
-use std::ffi::{c_char, c_void};
+use std::ffi::c_char;
 use std::sync::Arc;
 
 use super::*;
 
+fn not_a_state(call: &str) -> CallError {
+    CallError::error(format!(
+        "{call}: FMUstate is not a live state of this FMU (freed, or never returned by \
+         fmi2GetFMUstate / fmi2DeSerializeFMUstate)"
+    ))
+}
+
 /// `fmi2GetFMUstate`: a copy of the instance's state (reusing `*state` if it is one).
 ///
 /// # Safety
-/// `state` is a valid pointer; `*state` is null or a state from this library not yet freed.
+/// `state` is null or valid for reads and writes.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
     with_component(c, "fmi2GetFMUstate", |comp| {
         if state.is_null() {
             return comp.report(&CallError::error("fmi2GetFMUstate: FMUstate is null"));
         }
-        let snapshot = Box::new(comp.instance.clone());
+        let snapshot = comp.instance.clone();
         // SAFETY: `state` is valid for reads and writes (checked non-null, FMI contract).
         let old = unsafe { *state };
-        if !old.is_null() {
-            // SAFETY: a non-null `*state` is a snapshot from `Box::into_raw` below, not freed.
-            drop(unsafe { Box::from_raw(old.cast::<Instance>()) });
+        if old.is_null() {
+            // SAFETY: as above.
+            unsafe { *state = registry::add_state(snapshot) };
+        } else if !registry::replace_state(old, snapshot) {
+            return comp.report(&not_a_state("fmi2GetFMUstate"));
         }
-        // SAFETY: as above.
-        unsafe { *state = Box::into_raw(snapshot).cast::<c_void>() };
         OK
     })
 }
 
 /// `fmi2SetFMUstate`.
-///
-/// # Safety
-/// `state` is null or a state from this library not yet freed.
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+pub extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
     with_component(c, "fmi2SetFMUstate", |comp| {
-        if state.is_null() {
-            return comp.report(&CallError::error("fmi2SetFMUstate: FMUstate is null"));
+        match registry::with_state(state, |snapshot| comp.instance.restore(snapshot)) {
+            Some(r) => status_of(comp, r),
+            None => comp.report(&not_a_state("fmi2SetFMUstate")),
         }
-        // SAFETY: a state from `fmi2GetFMUstate`/`fmi2DeSerializeFMUstate`, not freed.
-        let snapshot = unsafe { &*state.cast::<Instance>() };
-        let r = comp.instance.restore(snapshot);
-        status_of(comp, r)
     })
 }
 
-/// `fmi2FreeFMUstate`.
+/// `fmi2FreeFMUstate`: frees `*state` and sets it to null.
 ///
 /// # Safety
-/// `state` is null or points to null or to a state from this library not yet freed.
+/// `state` is null or valid for reads and writes.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: Fmi2Component,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    with_component(c, "fmi2FreeFMUstate", |_comp| {
+    with_component(c, "fmi2FreeFMUstate", |comp| {
         if state.is_null() {
             return OK;
         }
         // SAFETY: valid pointer (non-null, FMI contract).
         let s = unsafe { *state };
-        if !s.is_null() {
-            // SAFETY: from `Box::into_raw` in this library, freed once (then nulled).
-            drop(unsafe { Box::from_raw(s.cast::<Instance>()) });
-            // SAFETY: as above.
-            unsafe { *state = std::ptr::null_mut() };
+        if s.is_null() {
+            return OK;
         }
+        if !registry::remove_state(s) {
+            return comp.report(&not_a_state("fmi2FreeFMUstate"));
+        }
+        // SAFETY: as above.
+        unsafe { *state = std::ptr::null_mut() };
         OK
     })
 }
@@ -74,7 +78,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 /// `fmi2SerializedFMUstateSize`.
 ///
 /// # Safety
-/// `state` is a state from this library; `size` is valid.
+/// `size` is null or valid for writes.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: Fmi2Component,
@@ -82,15 +86,16 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     size: *mut usize,
 ) -> Fmi2Status {
     with_component(c, "fmi2SerializedFMUstateSize", |comp| {
-        if state.is_null() || size.is_null() {
+        if size.is_null() {
             return comp.report(&CallError::error(
                 "fmi2SerializedFMUstateSize: null pointer",
             ));
         }
-        // SAFETY: a live state from this library.
-        let snapshot = unsafe { &*state.cast::<Instance>() };
+        let Some(n) = registry::with_state(state, |s| s.serialize().len()) else {
+            return comp.report(&not_a_state("fmi2SerializedFMUstateSize"));
+        };
         // SAFETY: `size` is valid for writes (checked non-null).
-        unsafe { *size = snapshot.serialize().len() };
+        unsafe { *size = n };
         OK
     })
 }
@@ -98,7 +103,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 /// `fmi2SerializeFMUstate`.
 ///
 /// # Safety
-/// `state` is a state from this library; `bytes` has room for `size` bytes.
+/// `bytes` is null or has room for `size` bytes.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: Fmi2Component,
@@ -107,11 +112,12 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     size: usize,
 ) -> Fmi2Status {
     with_component(c, "fmi2SerializeFMUstate", |comp| {
-        if state.is_null() || bytes.is_null() {
+        if bytes.is_null() {
             return comp.report(&CallError::error("fmi2SerializeFMUstate: null pointer"));
         }
-        // SAFETY: a live state from this library.
-        let data = unsafe { &*state.cast::<Instance>() }.serialize();
+        let Some(data) = registry::with_state(state, Instance::serialize) else {
+            return comp.report(&not_a_state("fmi2SerializeFMUstate"));
+        };
         if data.len() > size {
             return comp.report(&CallError::error(format!(
                 "fmi2SerializeFMUstate: size = {size} is too small (needs {})",
@@ -124,10 +130,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     })
 }
 
-/// `fmi2DeSerializeFMUstate`.
+/// `fmi2DeSerializeFMUstate`: a new state in `*state`.
 ///
 /// # Safety
-/// `bytes` holds `size` bytes; `state` is valid.
+/// `bytes` is null or holds `size` bytes; `state` is null or valid for writes.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: Fmi2Component,
@@ -145,7 +151,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         match Instance::deserialize(&config, &table, data) {
             Ok(inst) => {
                 // SAFETY: `state` is valid for writes (checked non-null).
-                unsafe { *state = Box::into_raw(Box::new(inst)).cast::<c_void>() };
+                unsafe { *state = registry::add_state(inst) };
                 OK
             }
             Err(e) => comp.report(&e),

@@ -76,8 +76,7 @@ fn plant_config() -> FmuConfig {
 fn null_and_foreign_arguments_are_errors_not_crashes() {
     assert_eq!(fmi2DoStep(std::ptr::null_mut(), 0.0, 1e-3, 0), ERROR);
     assert_eq!(fmi2EnterInitializationMode(std::ptr::null_mut()), ERROR);
-    // SAFETY: null is allowed.
-    unsafe { fmi2FreeInstance(std::ptr::null_mut()) };
+    fmi2FreeInstance(std::ptr::null_mut());
     let config = plant_config();
     let (_tmp, uri, guid) = resources(&config);
     // Model Exchange, a wrong GUID, a bad URI, no callbacks: no instance.
@@ -108,8 +107,7 @@ fn null_and_foreign_arguments_are_errors_not_crashes() {
         ERROR
     );
     assert_eq!(get_real(c, 9999).0, ERROR);
-    // SAFETY: `c` is live.
-    unsafe { fmi2FreeInstance(c) };
+    fmi2FreeInstance(c);
 }
 
 #[test]
@@ -123,15 +121,16 @@ fn a_panic_inside_an_entry_point_is_an_error_and_resets_the_instance() {
     assert_eq!(fmi2EnterInitializationMode(c), ERROR);
     assert_eq!(fmi2Reset(c), OK);
     assert_eq!(fmi2EnterInitializationMode(c), OK);
-    // ... a panic inside a call is caught at the boundary, returned as fmi2Error, and the
-    // instance is back to Instantiated: the initialization sequence works again.
+    // ... a panic inside a call is caught at the boundary and returned as fmi2Error; the
+    // instance was reset and is in the error state, left with fmi2Reset.
     let status = with_component(c, "test", |_| panic!("deliberate panic of the test"));
     assert_eq!(status, ERROR);
+    assert_eq!(fmi2EnterInitializationMode(c), ERROR);
+    assert_eq!(fmi2Reset(c), OK);
     assert_eq!(fmi2EnterInitializationMode(c), OK);
     assert_eq!(fmi2ExitInitializationMode(c), OK);
     assert_eq!(fmi2DoStep(c, 0.0, 1e-3, 0), OK);
-    // SAFETY: `c` is live.
-    unsafe { fmi2FreeInstance(c) };
+    fmi2FreeInstance(c);
 }
 
 #[test]
@@ -178,8 +177,7 @@ fn plant_cycle_through_the_c_api_with_rollback() {
         first.iter().all(|v| *v > 0.0),
         "the valve is open: the rod extends"
     );
-    // SAFETY: live state.
-    assert_eq!(unsafe { fmi2SetFMUstate(c, state) }, OK);
+    assert_eq!(fmi2SetFMUstate(c, state), OK);
     assert_eq!(run(c), first);
     let mut restored: Fmi2FmuState = std::ptr::null_mut();
     // SAFETY: `bytes` holds the serialized state.
@@ -187,8 +185,7 @@ fn plant_cycle_through_the_c_api_with_rollback() {
         unsafe { fmi2DeSerializeFMUstate(c, bytes.as_ptr(), size, &mut restored) },
         OK
     );
-    // SAFETY: live state.
-    assert_eq!(unsafe { fmi2SetFMUstate(c, restored) }, OK);
+    assert_eq!(fmi2SetFMUstate(c, restored), OK);
     assert_eq!(run(c), first);
     // A non-finite input is an error naming it; the error state is left with fmi2Reset.
     assert_eq!(set_real(c, plant_vr::LOAD_FORCE, f64::NAN), ERROR);
@@ -204,8 +201,7 @@ fn plant_cycle_through_the_c_api_with_rollback() {
         assert_eq!(fmi2FreeFMUstate(c, &mut restored), OK);
     }
     assert_eq!(fmi2Terminate(c), OK);
-    // SAFETY: `c` is live.
-    unsafe { fmi2FreeInstance(c) };
+    fmi2FreeInstance(c);
 }
 
 #[test]
@@ -238,6 +234,194 @@ fn loop_through_the_c_api_equals_the_library_run() {
     // SAFETY: valid out-pointer.
     assert_eq!(unsafe { fmi2GetBooleanStatus(c, 3, &mut terminated) }, OK);
     assert_eq!(terminated, 0);
-    // SAFETY: `c` is live.
-    unsafe { fmi2FreeInstance(c) };
+    fmi2FreeInstance(c);
+}
+
+fn initialized_plant(uri: &CStr, guid: &CStr) -> Fmi2Component {
+    let c = instantiate(uri, guid, 1);
+    assert!(!c.is_null());
+    assert_eq!(fmi2EnterInitializationMode(c), OK);
+    assert_eq!(fmi2ExitInitializationMode(c), OK);
+    c
+}
+
+#[test]
+fn freed_and_foreign_handles_are_errors_and_a_second_free_is_ignored() {
+    let config = plant_config();
+    let (_tmp, uri, guid) = resources(&config);
+    let live = initialized_plant(&uri, &guid);
+    let freed = initialized_plant(&uri, &guid);
+    fmi2FreeInstance(freed);
+    // A second free of the same handle, and frees of handles never issued, do nothing.
+    fmi2FreeInstance(freed);
+    let mut local = 0u64;
+    let garbage: [Fmi2Component; 4] = [
+        freed,
+        std::ptr::without_provenance_mut(0xdead_beef),
+        std::ptr::without_provenance_mut(usize::MAX),
+        (&raw mut local).cast(),
+    ];
+    for &c in &garbage {
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-4, 0), ERROR, "{c:?}");
+        assert_eq!(get_real(c, plant_vr::POSITION).0, ERROR, "{c:?}");
+        assert_eq!(set_real(c, plant_vr::SPOOL_COMMAND, 1e-4), ERROR, "{c:?}");
+        assert_eq!(fmi2Reset(c), ERROR, "{c:?}");
+        let mut s: Fmi2FmuState = std::ptr::null_mut();
+        // SAFETY: a valid out-pointer; the component handle is what is under test.
+        assert_eq!(unsafe { fmi2GetFMUstate(c, &mut s) }, ERROR, "{c:?}");
+        assert!(s.is_null());
+        fmi2FreeInstance(c);
+    }
+    // The stack variable behind one of them was not written through.
+    assert_eq!(local, 0);
+    // The live instance beside them is untouched.
+    assert_eq!(set_real(live, plant_vr::SPOOL_COMMAND, 1e-4), OK);
+    assert_eq!(fmi2DoStep(live, 0.0, 1e-4, 0), OK);
+    assert!(get_real(live, plant_vr::VELOCITY).1 > 0.0);
+    fmi2FreeInstance(live);
+    assert_eq!(fmi2DoStep(live, 1e-4, 1e-4, 0), ERROR);
+}
+
+#[test]
+fn freed_and_foreign_states_are_errors_that_put_the_instance_in_the_error_state() {
+    let config = plant_config();
+    let (_tmp, uri, guid) = resources(&config);
+    let c = initialized_plant(&uri, &guid);
+    let mut state: Fmi2FmuState = std::ptr::null_mut();
+    // SAFETY: valid out-pointer.
+    assert_eq!(unsafe { fmi2GetFMUstate(c, &mut state) }, OK);
+    let stale = state;
+    // SAFETY: valid pointer to a live state.
+    assert_eq!(unsafe { fmi2FreeFMUstate(c, &mut state) }, OK);
+    assert!(state.is_null());
+    let mut local = 0u64;
+    let foreign: Fmi2FmuState = (&raw mut local).cast();
+    for s in [stale, foreign] {
+        assert_eq!(fmi2SetFMUstate(c, s), ERROR);
+        // The error state: the step is refused until fmi2Reset.
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-4, 0), ERROR);
+        let mut size = 0usize;
+        // SAFETY: valid out-pointer.
+        assert_eq!(
+            unsafe { fmi2SerializedFMUstateSize(c, s, &mut size) },
+            ERROR
+        );
+        let mut again = s;
+        // SAFETY: valid pointer; its content is what is under test.
+        assert_eq!(unsafe { fmi2FreeFMUstate(c, &mut again) }, ERROR);
+        assert_eq!(fmi2Reset(c), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-4, 0), OK);
+        assert_eq!(fmi2Reset(c), OK);
+        assert_eq!(fmi2EnterInitializationMode(c), OK);
+        assert_eq!(fmi2ExitInitializationMode(c), OK);
+    }
+    assert_eq!(local, 0);
+    fmi2FreeInstance(c);
+}
+
+#[test]
+fn every_rejected_call_enters_the_error_state_where_only_reset_free_state_and_gets_work() {
+    let config = plant_config();
+    let (_tmp, uri, guid) = resources(&config);
+    let rejected: [(&str, fn(Fmi2Component) -> Fmi2Status); 8] = [
+        ("null array", |c| {
+            // SAFETY: null arrays with n = 1 are what is under test (checked).
+            unsafe { fmi2GetReal(c, std::ptr::null(), 1, std::ptr::null_mut()) }
+        }),
+        ("unknown reference", |c| get_real(c, 9999).0),
+        ("non-finite input", |c| {
+            set_real(c, plant_vr::SPOOL_COMMAND, f64::NAN)
+        }),
+        ("wrong time", |c| fmi2DoStep(c, 5.0, 1e-4, 0)),
+        ("setup after init", |c| {
+            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0)
+        }),
+        ("cancel", |c| fmi2CancelStep(c)),
+        ("input derivatives", |c| {
+            fmi2SetRealInputDerivatives(c, std::ptr::null(), 0, std::ptr::null(), std::ptr::null())
+        }),
+        ("null state", |c| {
+            // SAFETY: a null out-pointer is what is under test (checked).
+            unsafe { fmi2GetFMUstate(c, std::ptr::null_mut()) }
+        }),
+    ];
+    for (what, call) in rejected {
+        let c = initialized_plant(&uri, &guid);
+        assert_eq!(set_real(c, plant_vr::SPOOL_COMMAND, 1e-4), OK);
+        assert_eq!(fmi2DoStep(c, 0.0, 1e-4, 0), OK);
+        let mut good: Fmi2FmuState = std::ptr::null_mut();
+        // SAFETY: valid out-pointer.
+        assert_eq!(unsafe { fmi2GetFMUstate(c, &mut good) }, OK, "{what}");
+        assert_eq!(call(c), ERROR, "{what}");
+        // Refused in the error state: steps, sets, initialization, terminate.
+        assert_eq!(fmi2DoStep(c, 1e-4, 1e-4, 0), ERROR, "{what}");
+        assert_eq!(set_real(c, plant_vr::SPOOL_COMMAND, 0.0), ERROR, "{what}");
+        assert_eq!(fmi2EnterInitializationMode(c), ERROR, "{what}");
+        assert_eq!(fmi2Terminate(c), ERROR, "{what}");
+        // Allowed: gets (for debugging), a state copy, and restoring a stored state ...
+        let (s, y) = get_real(c, plant_vr::POSITION);
+        assert_eq!(s, OK, "{what}");
+        assert!(y > 0.0, "{what}: the position after one open step, {y}");
+        let mut copy: Fmi2FmuState = std::ptr::null_mut();
+        // SAFETY: valid out-pointer.
+        assert_eq!(unsafe { fmi2GetFMUstate(c, &mut copy) }, OK, "{what}");
+        assert_eq!(fmi2SetFMUstate(c, good), OK, "{what}");
+        // ... which leaves the error state: the step is taken from the stored point.
+        assert_eq!(fmi2DoStep(c, 1e-4, 1e-4, 0), OK, "{what}");
+        // A restored copy taken in the error state is in the error state again.
+        assert_eq!(fmi2SetFMUstate(c, copy), OK, "{what}");
+        assert_eq!(fmi2DoStep(c, 1e-4, 1e-4, 0), ERROR, "{what}");
+        // SAFETY: valid pointers to live states.
+        unsafe {
+            assert_eq!(fmi2FreeFMUstate(c, &mut good), OK);
+            assert_eq!(fmi2FreeFMUstate(c, &mut copy), OK);
+        }
+        assert_eq!(fmi2Reset(c), OK, "{what}");
+        assert_eq!(fmi2EnterInitializationMode(c), OK, "{what}");
+        fmi2FreeInstance(c);
+    }
+}
+
+/// The child half of `a_caught_panic_prints_nothing_on_stderr` (run only by it: `--ignored`
+/// with `VSCPID_FMU_PANIC_CHILD` set): one panic inside an entry point, then one outside.
+#[test]
+#[ignore = "run as a child process by a_caught_panic_prints_nothing_on_stderr"]
+fn panic_child() {
+    if std::env::var_os("VSCPID_FMU_PANIC_CHILD").is_none() {
+        return;
+    }
+    let config = plant_config();
+    let (_tmp, uri, guid) = resources(&config);
+    let c = instantiate(&uri, &guid, 1);
+    let status = with_component(c, "test", |_| panic!("panic inside the entry point"));
+    assert_eq!(status, ERROR);
+    fmi2FreeInstance(c);
+    let r = std::panic::catch_unwind(|| panic!("panic outside any entry point"));
+    assert!(r.is_err());
+}
+
+#[test]
+fn a_caught_panic_prints_nothing_on_stderr() {
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args([
+            "--exact",
+            "ffi::tests::panic_child",
+            "--ignored",
+            "--nocapture",
+        ])
+        .args(["--test-threads", "1"])
+        .env("VSCPID_FMU_PANIC_CHILD", "1")
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("1 passed"), "{stdout}");
+    assert!(!stderr.contains("inside the entry point"), "{stderr}");
+    // The hook before this library's still reports panics outside it (and this check can
+    // see stderr).
+    assert!(stderr.contains("panic outside any entry point"), "{stderr}");
 }
