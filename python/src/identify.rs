@@ -43,15 +43,17 @@ fn record(item: &Bound<'_, PyAny>, map: &ColumnMap) -> PyResult<Record> {
     Record::from_columns(&name, columns, map).map_err(identify_error)
 }
 
-/// `Some(n)` worker threads: at most four per core; `None` or 0: every core.
+/// `Some(n)` worker threads: at most `vscpid_study::max_threads()`; `None` or 0: every core.
 pub(crate) fn thread_count(threads: Option<usize>) -> PyResult<usize> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = vscpid_study::max_threads();
     match threads {
         None | Some(0) => Ok(cores),
-        Some(n) if n <= 4 * cores => Ok(n),
+        Some(n) if n <= max => Ok(n),
         Some(n) => Err(value_error(format!(
-            "threads = {n}: at most {} (four per core on this machine)",
-            4 * cores
+            "invalid `threads` = {n}: must be in 0..={max} (0 = one per core; at most {} per \
+             core on this machine)",
+            vscpid_study::THREADS_PER_CORE
         ))),
     }
 }

@@ -356,6 +356,108 @@ fn errors_point_the_right_way() {
     assert!(start.elapsed() < Duration::from_secs(20));
 }
 
+/// Every command that takes `--threads` refuses more than four per core (the machine's
+/// `available_parallelism`, as this test process sees it) before it starts work or creates
+/// its output folder; four per core itself is accepted.
+#[test]
+fn thread_counts_above_four_per_core_are_refused_by_every_command() {
+    let t = tempfile::tempdir().unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = 4 * cores;
+    let over = (max + 1).to_string();
+    let out_dir = t.path().join("out");
+    let out = out_dir.to_str().unwrap();
+    let data = t.path().join("absent.csv");
+    let data = data.to_str().unwrap();
+    let fit = "plant.twochamber.bulk_modulus_pa";
+    let cases: [Vec<&str>; 5] = [
+        vec![
+            "montecarlo",
+            "robustness",
+            "--runs",
+            "2",
+            "--threads",
+            &over,
+            "--out",
+            out,
+        ],
+        vec!["claims", "--quiet", "--threads", &over, "--out", out],
+        vec![
+            "tune",
+            "paper-dynamic",
+            "--tune",
+            "kp",
+            "--threads",
+            &over,
+            "--out",
+            out,
+        ],
+        vec![
+            "identify",
+            "paper-dynamic",
+            "--data",
+            data,
+            "--fit",
+            fit,
+            "--threads",
+            &over,
+            "--out",
+            out,
+        ],
+        vec![
+            "montecarlo",
+            "robustness",
+            "--runs",
+            "2",
+            "--threads",
+            "4096",
+            "--out",
+            out,
+        ],
+    ];
+    for args in &cases {
+        if args.contains(&"4096") && max >= 4096 {
+            continue;
+        }
+        let start = Instant::now();
+        let o = vscpid(args, 60);
+        let given = if args.contains(&"4096") {
+            "4096"
+        } else {
+            &over
+        };
+        assert_error(
+            &o,
+            &[
+                &format!("threads` = {given}"),
+                &format!("0..={max}"),
+                "4 per core",
+            ],
+        );
+        assert!(!out_dir.exists(), "{args:?} created its output folder");
+        assert!(start.elapsed() < Duration::from_secs(20), "{args:?}");
+    }
+    // Four per core is allowed: a 2-run study completes with them.
+    let m = max.to_string();
+    let o = vscpid(
+        &[
+            "montecarlo",
+            "robustness",
+            "--runs",
+            "2",
+            "--threads",
+            &m,
+            "--quiet",
+            "--out",
+            out,
+        ],
+        120,
+    );
+    assert_eq!(o.code, Some(0), "{o:?}");
+    let manifest = fs::read_to_string(out_dir.join(".vscpid-manifest.toml")).unwrap();
+    assert!(manifest.contains("complete = true"), "{manifest}");
+}
+
 /// Validation gaps, decimation and the CSV limit.
 #[test]
 fn validation_gaps_are_closed() {

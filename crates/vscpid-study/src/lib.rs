@@ -60,6 +60,7 @@ pub use exec::Evaluator;
 pub use manifest::{Manifest, Shard};
 pub use output::{merge, run_study, run_study_in, MergePlan, RunOptions};
 pub use sampling::{Sample, Sampler};
+pub use sim::{max_threads, THREADS_PER_CORE};
 pub use spec::{split_scenario, Distribution, MonteCarloSpec};
 pub use summary::Summary;
 /// vscpid's one output writer, which every study folder goes through.

@@ -455,15 +455,23 @@ pub struct StudyScenario {
     pub canonical: String,
 }
 
-/// The most worker threads a study accepts (`0` means one per core).
-pub const MAX_THREADS: usize = 4096;
+/// Worker threads allowed per core: a thread count above `THREADS_PER_CORE` times the
+/// machine's cores ([`max_threads`]) is refused by every command and function that takes one
+/// (more threads than that only add switching: the work is CPU-bound).
+pub const THREADS_PER_CORE: usize = 4;
+
+/// The most worker threads accepted on this machine: [`THREADS_PER_CORE`] per available core
+/// (`std::thread::available_parallelism`, 1 if unknown). `0` always means one per core.
+pub fn max_threads() -> usize {
+    THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
 
 impl StudyScenario {
     /// The options of a run of this study: `runs` and `seed` default to the `[montecarlo]`
     /// section's (`seed` then to 1), as `vscpid montecarlo` and `vscpid.montecarlo` document.
     ///
     /// # Errors
-    /// No run count given anywhere, `runs = 0`, or `threads` above [`MAX_THREADS`].
+    /// No run count given anywhere, `runs = 0`, or `threads` above [`max_threads`].
     pub fn run_options(
         &self,
         runs: Option<u64>,
@@ -486,11 +494,15 @@ impl StudyScenario {
                 "must be >= 1 (`--runs N`, `runs=N` or `runs` in [montecarlo])",
             ));
         }
-        if threads > MAX_THREADS {
+        let max = max_threads();
+        if threads > max {
             return Err(StudyError::invalid(
                 "threads",
                 threads,
-                format!("must be in 0..={MAX_THREADS} (0 = one per core)"),
+                format!(
+                    "must be in 0..={max} (0 = one per core; at most {THREADS_PER_CORE} per \
+                     core on this machine)"
+                ),
             ));
         }
         Ok(crate::RunOptions {

@@ -57,12 +57,7 @@ pub struct Args {
 
 /// The options of `args`, checked.
 fn options(args: &Args) -> Result<ClaimMapOptions> {
-    if args.threads > 4096 {
-        bail!(
-            "invalid `--threads` = {}: must be in 0..=4096 (0 = one per core)",
-            args.threads
-        );
-    }
+    super::identify::thread_count(Some(args.threads))?;
     let axes = match &args.axes {
         None => Axis::ALL.to_vec(),
         Some(names) => names

@@ -666,15 +666,18 @@ fn short(key: &str) -> String {
     key.rsplit('.').next().unwrap_or(key).to_string()
 }
 
-/// `--threads`: default every core, at most four per core.
+/// `--threads`: default (and 0) every core, at most [`vscpid_study::max_threads`]
+/// ([`vscpid_study::THREADS_PER_CORE`] per core), the rule of every command that takes it.
 pub fn thread_count(threads: Option<usize>) -> Result<usize> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = vscpid_study::max_threads();
     match threads {
         None | Some(0) => Ok(cores),
-        Some(n) if n <= 4 * cores => Ok(n),
+        Some(n) if n <= max => Ok(n),
         Some(n) => bail!(
-            "--threads {n}: at most {} (four per core on this machine)",
-            4 * cores
+            "invalid `--threads` = {n}: must be in 0..={max} (0 = one per core; at most {} per \
+             core on this machine)",
+            vscpid_study::THREADS_PER_CORE
         ),
     }
 }

@@ -43,7 +43,8 @@ class Workspace:
 
     def scenario(self, model, variant="dynamic"):
         """The built-in paper-dynamic scenario as a file, with plant.model = `model`; variant
-        "constant-load": its load step moved to t = 0 without ramp (2000 N throughout)."""
+        "constant-load": its load step moved to t = 0 without ramp (2000 N throughout);
+        "ideal-step": the load step at 1 s without ramp (ramp_s = 0)."""
         key = ("scenario", model, variant)
         if key not in self.cache:
             text = vscpid("scenario", "paper-dynamic")
@@ -53,6 +54,10 @@ class Workspace:
                 step = "time_s = 1.0\nforce_n = 2000.0\nramp_s = 0.001"
                 assert step in text
                 text = text.replace(step, "time_s = 0.0\nforce_n = 2000.0\nramp_s = 0.0")
+            elif variant == "ideal-step":
+                step = "time_s = 1.0\nforce_n = 2000.0\nramp_s = 0.001"
+                assert step in text
+                text = text.replace(step, "time_s = 1.0\nforce_n = 2000.0\nramp_s = 0.0")
             path = self.root / f"paper-dynamic-{model}-{variant}.toml"
             path.write_text(text)
             self.cache[key] = path

@@ -2,6 +2,7 @@
 `vscpid run`, co-simulation of plant + controller, error handling and state rollback."""
 
 import math
+import os
 import subprocess
 import sys
 from ctypes import byref
@@ -212,6 +213,115 @@ def test_plant_driven_by_controller_reproduces_the_loop(ws, model, controller, v
     for s in (plant, ctrl):
         s.terminate()
         s.freeInstance()
+
+
+@pytest.mark.parametrize("model,controller", [("paper", "VSCPID"), ("paper", "PID"),
+                                              ("twochamber", "VSCPID")])
+def test_plant_given_the_load_force_alone_follows_vscpid_run_through_an_ideal_step(
+        ws, model, controller):
+    """A master that sets only the spool command and the load force (a 2 kN step at 1 s, held
+    between communication points; never load_force_rate_n_per_s) gets the trajectory of
+    `vscpid run` of the same case (ramp_s = 0) within 1e-7 m: the plant part keeps the load
+    pressure continuous across the load's jump."""
+    _, plant = slave(ws.fmu("plant", model, None, "ideal-step"), "plant")
+    _, ctrl = slave(ws.fmu("controller", model, controller, "ideal-step"), "controller")
+    run = ws.run_csv(model, controller, "ideal-step")
+    start(plant)
+    start(ctrl)
+    h, n = 1e-4, 20000
+    positions = []
+    for k in range(n + 1):
+        t = k * h
+        step = (k + 1) * h - t
+        plant.setReal([PLANT_LOAD], [2000.0 if t >= 1.0 else 0.0])
+        y = plant.getReal([PLANT_POSITION, PLANT_VELOCITY, PLANT_ACCELERATION])
+        ctrl.setReal(CONTROLLER_INPUTS, reference(t, run, k) + y)
+        ctrl.doStep(t, step)
+        (u,) = ctrl.getReal([CONTROLLER_U])
+        positions.append(y[0])
+        if k < n:
+            plant.setReal([PLANT_SPOOL], [u * 1e-3])
+            plant.doStep(t, step)
+    positions = np.array(positions)
+    err = np.max(np.abs(positions - run["position_m"]))
+    print(f"plant given the load alone, {model} {controller}, ideal 2 kN step: max |dy| = "
+          f"{err:.3g} m over 0-2 s")
+    assert err <= 1e-7, err
+    for s in (plant, ctrl):
+        s.terminate()
+        s.freeInstance()
+
+
+MISUSE = r"""
+import ctypes, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+path = sys.argv[1]
+md = read_model_description(path)
+s = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
+              modelIdentifier=md.coSimulation.modelIdentifier, instanceName="misuse")
+s.instantiate()
+lib = s.dll
+c_void_p, c_double, c_int, c_uint, c_size_t = (ctypes.c_void_p, ctypes.c_double, ctypes.c_int,
+                                              ctypes.c_uint, ctypes.c_size_t)
+lib.fmi2DoStep.argtypes = [c_void_p, c_double, c_double, c_int]
+lib.fmi2FreeInstance.argtypes = [c_void_p]
+lib.fmi2FreeInstance.restype = None
+lib.fmi2GetReal.argtypes = [c_void_p, ctypes.POINTER(c_uint), c_size_t, ctypes.POINTER(c_double)]
+lib.fmi2SetFMUstate.argtypes = [c_void_p, c_void_p]
+lib.fmi2Reset.argtypes = [c_void_p]
+for f in (lib.fmi2DoStep, lib.fmi2GetReal, lib.fmi2SetFMUstate, lib.fmi2Reset):
+    f.restype = c_int
+
+def get(c):
+    vr = (c_uint * 1)(int(sys.argv[2]))
+    out = (c_double * 1)()
+    return lib.fmi2GetReal(c, vr, 1, out)
+
+c = s.component
+s.setupExperiment(startTime=0.0)
+s.enterInitializationMode()
+s.exitInitializationMode()
+print("live doStep", lib.fmi2DoStep(c, 0.0, 1e-4, 1))
+print("foreign state", lib.fmi2SetFMUstate(c, 0x1234))
+print("after error doStep", lib.fmi2DoStep(c, 1e-4, 1e-4, 1))
+print("after error get", get(c))
+print("reset", lib.fmi2Reset(c))
+lib.fmi2FreeInstance(c)
+print("freed doStep", lib.fmi2DoStep(c, 0.0, 1e-4, 1))
+print("freed get", get(c))
+lib.fmi2FreeInstance(c)
+print("second free returned")
+buf = ctypes.create_string_buffer(64)
+for name, g in (("garbage", 0xdeadbeef), ("stack", ctypes.addressof(buf))):
+    print(name, "doStep", lib.fmi2DoStep(g, 0.0, 1e-4, 1), "reset", lib.fmi2Reset(g))
+    lib.fmi2FreeInstance(g)
+print("untouched", buf.raw == bytes(64))
+"""
+
+
+@pytest.mark.parametrize("part,model,controller,output", [
+    ("plant", "paper", None, PLANT_POSITION), ("loop", "paper", "VSCPID", LOOP_POSITION)])
+def test_freed_and_foreign_handles_are_errors_and_nothing_reaches_stderr(
+        ws, tmp_path, part, model, controller, output):
+    """In a subprocess (a crash would end it): fmi2DoStep and fmi2GetReal on a freed instance,
+    a garbage and a stack pointer as fmi2Component give fmi2Error (3); a second
+    fmi2FreeInstance returns; a foreign fmi2FMUstate is fmi2Error and leaves the instance in
+    the error state (fmi2DoStep refused, fmi2GetReal allowed) until fmi2Reset; the process
+    exits 0 and the FMU writes nothing on its stderr (no logger is given, so nothing at all)."""
+    script = tmp_path / "misuse.py"
+    script.write_text(MISUSE)
+    r = subprocess.run(
+        [sys.executable, str(script), str(ws.fmu(part, model, controller)), str(output)],
+        capture_output=True, text=True, timeout=120, env={**os.environ, "RUST_BACKTRACE": "1"})
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == "", r.stderr
+    assert r.stdout.split("\n")[:-1] == [
+        "live doStep 0", "foreign state 3", "after error doStep 3", "after error get 0",
+        "reset 0", "freed doStep 3", "freed get 3", "second free returned",
+        "garbage doStep 3 reset 3", "stack doStep 3 reset 3", "untouched True",
+    ], r.stdout
 
 
 def refused(call, status, messages, *needles):
