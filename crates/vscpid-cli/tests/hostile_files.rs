@@ -348,3 +348,72 @@ fn merge_refuses_shards_of_different_csv_reference_contents() {
     assert_error(&out, &["come from different studies: scenario hash"]);
     assert!(!merged.join("runs.csv").exists());
 }
+
+/// A shard whose `runs.csv` has a sample cell that is not the study's draw (`bulk_modulus =
+/// nan`, well-formed CSV and a valid float) is refused by `merge`: exit 1 naming the file, line,
+/// column and value; `--out` holds no `runs.csv` and no completion claim.
+#[test]
+fn merge_refuses_a_tampered_sample_value() {
+    let t = tempfile::tempdir().unwrap();
+    let s = t.path().join("study.toml");
+    fs::write(
+        &s,
+        "name = \"tamper\"\nduration_s = 0.05\n[[controllers]]\nkind = \"pid\"\n\
+         [montecarlo]\nmetrics = [\"rmse\"]\n[montecarlo.parameters]\n\
+         bulk_modulus = { distribution = \"uniform\", low = 0.9, high = 1.1 }\n",
+    )
+    .unwrap();
+    let mut dirs = Vec::new();
+    for k in 1..=2 {
+        let d = t.path().join(format!("s{k}"));
+        let shard = format!("{k}/2");
+        let args = [
+            "montecarlo",
+            s.to_str().unwrap(),
+            "-q",
+            "--runs",
+            "4",
+            "--shard",
+            &shard,
+            "--out",
+            d.to_str().unwrap(),
+        ];
+        let out = vscpid(&args, 300);
+        assert_eq!(out.code, Some(0), "{out:?}");
+        dirs.push(d);
+    }
+    let runs = dirs[1].join("runs.csv");
+    let text = fs::read_to_string(&runs).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "bulk_modulus").unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    let drawn = cells[col].clone();
+    cells[col] = "nan".into();
+    lines[2] = cells.join(",");
+    fs::write(&runs, lines.join("\n") + "\n").unwrap();
+    let merged = t.path().join("merged");
+    let out = vscpid(
+        &[
+            "merge",
+            dirs[0].to_str().unwrap(),
+            dirs[1].to_str().unwrap(),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        120,
+    );
+    assert_error(
+        &out,
+        &[
+            &format!("{}:3:", runs.display()),
+            &format!("column {} (bulk_modulus) holds \"nan\"", col + 1),
+            &format!("draws {drawn}"),
+        ],
+    );
+    assert!(!merged.join("runs.csv").exists());
+    assert!(!merged.join("summary.md").exists());
+    let manifest = fs::read_to_string(merged.join(".vscpid-manifest.toml")).unwrap();
+    assert!(manifest.contains("complete = false"), "{manifest}");
+    assert_no_temporaries(&merged);
+}

@@ -23,8 +23,9 @@ use vscpid_output::{write_bytes, AtomicFile, Inputs, OutputDir, MANIFEST};
 
 use crate::exec::{execute, Evaluator};
 use crate::manifest::{Manifest, Shard, FORMAT};
-use crate::runs::{header, read_runs, RunsWriter};
+use crate::runs::{header, read_runs, sample_cells, RunsWriter};
 use crate::sampling::Sampler;
+use crate::spec::split_scenario;
 use crate::spec::{scenario_hash, MonteCarloSpec};
 use crate::summary::{file_stem, Summary};
 use crate::StudyError;
@@ -399,6 +400,13 @@ impl MergePlan {
             .map(|c| format!("{c}.error"))
             .collect();
         let numeric: Vec<bool> = h.iter().map(|name| !text_cols.contains(name)).collect();
+        // The sample cells are checked against the study's own draw: run `i` of seed `s` is
+        // ChaCha8(s) stream `i`, so every factor and load cell has one right value, and a
+        // tampered one (`bulk_modulus = NaN`, a changed load) is named, not merged.
+        let spec = split_scenario(scenario, "scenario.toml")?
+            .montecarlo
+            .unwrap_or_default();
+        let sampler = Sampler::new(spec, rm.seed);
         let mut w = RunsWriter::new(AtomicFile::create(&runs_path)?, &runs_path, h, metrics_n)?;
         for (dir, m) in shards.values() {
             let p = dir.join("runs.csv");
@@ -410,7 +418,9 @@ impl MergePlan {
                 m.first_index,
                 m.end_index,
                 |idx, rec| {
-                    check_numeric_cells(&p, rec, h, &numeric, idx - m.first_index + 2)?;
+                    let line = idx - m.first_index + 2;
+                    check_numeric_cells(&p, rec, h, &numeric, line)?;
+                    check_sample_cells(&p, rec, h, &sampler, line)?;
                     w.write_raw(rec)
                 },
             )?;
@@ -441,6 +451,40 @@ pub fn merge(inputs: &[PathBuf], out: &Path) -> Result<Summary, StudyError> {
     let summary = plan.write(&folder)?;
     folder.finish()?;
     Ok(summary)
+}
+
+/// Checks that the sample cells of `rec` (after its index) are the draw of its run index by
+/// `sampler`, bit for bit; the error names `path`, the line, the column, the cell and the value
+/// the study draws.
+fn check_sample_cells(
+    path: &Path,
+    rec: &csv::StringRecord,
+    header: &[String],
+    sampler: &Sampler,
+    fallback_line: u64,
+) -> Result<(), StudyError> {
+    let Some(idx) = rec.get(0).and_then(|s| s.parse::<u64>().ok()) else {
+        return Ok(()); // `read_runs` has checked the index already.
+    };
+    for (k, want) in sample_cells(&sampler.sample(idx)).iter().enumerate() {
+        let j = k + 1;
+        let cell = rec.get(j).unwrap_or("");
+        if cell != want {
+            return Err(StudyError::Runs {
+                path: path.to_path_buf(),
+                line: rec.position().map_or(fallback_line, csv::Position::line),
+                message: format!(
+                    "column {} ({}) holds {cell:?}, but run {idx} of this study (seed {}) \
+                     draws {want}: the file was altered or comes from another vscpid; rerun \
+                     that shard",
+                    j + 1,
+                    header.get(j).map_or("?", String::as_str),
+                    sampler.seed()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Checks that every `numeric[j]` cell of `rec` parses as a number; the error names `path`, the

@@ -52,6 +52,23 @@ pub fn header(spec: &MonteCarloSpec, controllers: &[String], metrics: &[String])
     h
 }
 
+/// The cells of `sample` in a `runs.csv` row, after the index (shortest round-trip decimals):
+/// the seven factors, then the load's force and time when the study draws a load step.
+pub fn sample_cells(sample: &Sample) -> Vec<String> {
+    let load = sample.load.map(|l| {
+        let force = match l.force {
+            LoadForce::FractionOfMax(x) | LoadForce::Newtons(x) => x,
+        };
+        [force, l.time_s]
+    });
+    sample
+        .factors
+        .iter()
+        .chain(load.iter().flatten())
+        .map(|x| x.to_string())
+        .collect()
+}
+
 /// Streams rows to a CSV writer.
 pub struct RunsWriter<W: Write> {
     csv: csv::Writer<W>,
@@ -81,13 +98,7 @@ impl<W: Write> RunsWriter<W> {
         let f = &mut self.fields;
         f.clear();
         f.push(r.sample.index.to_string());
-        f.extend(r.sample.factors.iter().map(|x| x.to_string()));
-        if let Some(l) = r.sample.load {
-            f.push(match l.force {
-                LoadForce::FractionOfMax(x) | LoadForce::Newtons(x) => x.to_string(),
-            });
-            f.push(l.time_s.to_string());
-        }
+        f.extend(sample_cells(&r.sample));
         for o in &r.outcomes {
             match o {
                 Ok(v) => {

@@ -134,6 +134,11 @@ impl Sampler {
         Self { spec, seed }
     }
 
+    /// The study seed.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
     /// The spec.
     pub fn spec(&self) -> &MonteCarloSpec {
         &self.spec

@@ -323,6 +323,57 @@ fn merge_names_the_shard_line_and_column_of_a_bad_cell_and_leaves_no_runs_csv() 
     assert!(!m.complete && m.files.is_empty(), "{m:?}");
 }
 
+/// A sample cell that parses but is not the study's draw (`NaN`, a changed factor, a changed
+/// load) is refused naming the shard's file, line, column, the cell and the drawn value; no
+/// merged `runs.csv` is left.
+#[test]
+fn merge_refuses_a_tampered_sample_cell_naming_file_line_column_and_value() {
+    let t = tempfile::tempdir().unwrap();
+    let parts = shards(&t.path().join("s"), 40, 2, 7);
+    let bad = parts[1].join("runs.csv");
+    let original = fs::read_to_string(&bad).unwrap();
+    let header: Vec<&str> = original.lines().next().unwrap().split(',').collect();
+    let lines: Vec<&str> = original.lines().collect();
+    for (column, value) in [
+        ("bulk_modulus", "nan"),
+        ("bulk_modulus", "NaN"),
+        ("mass", "1.5"),
+    ] {
+        let col = header.iter().position(|h| *h == column).unwrap();
+        let mut cells: Vec<&str> = lines[3].split(',').collect();
+        let drawn = cells[col].to_string();
+        assert_ne!(drawn, value);
+        cells[col] = value;
+        let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        edited[3] = cells.join(",");
+        fs::write(&bad, edited.join("\n") + "\n").unwrap();
+        let out = t.path().join(format!("merged-{column}-{value}"));
+        let e = merge(&parts, &out).unwrap_err();
+        match &e {
+            StudyError::Runs { path, line, .. } => {
+                assert_eq!(path, &bad);
+                assert_eq!(*line, 4);
+            }
+            other => panic!("expected a runs error, got {other:?}"),
+        }
+        let msg = e.to_string();
+        for needle in [
+            format!("column {} ({column})", col + 1),
+            format!("{value:?}"),
+            format!("draws {drawn}"),
+            "seed 7".to_string(),
+        ] {
+            assert!(msg.contains(&needle), "{needle}: {msg}");
+        }
+        assert!(!out.join("runs.csv").exists());
+        let m = vscpid_output::Manifest::read(&out).unwrap().unwrap();
+        assert!(!m.complete && m.files.is_empty(), "{m:?}");
+    }
+    // The untouched file merges.
+    fs::write(&bad, &original).unwrap();
+    merge(&parts, &t.path().join("merged")).unwrap();
+}
+
 /// Seeds and run counts beyond `i64::MAX` (TOML's integer range) are written, read back and
 /// merged: `study.toml` holds them as strings.
 #[test]
