@@ -1,12 +1,35 @@
 //! Error conversion: the library's errors become Python exceptions with the library's own text.
 
 use pyo3::exceptions::{PyFileExistsError, PyOSError, PyRuntimeError, PyValueError};
-use pyo3::PyErr;
+use pyo3::{PyErr, PyResult};
 
 /// A `ValueError` with `e`'s text (for invalid input: the text names the key path, the value
 /// and the allowed range, as the CLI prints it).
 pub fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
+}
+
+/// `x` if it is finite, else a `ValueError` naming the argument `name` and its value (every
+/// float a Python entry takes goes through this or through the library's own range check, so
+/// a NaN or an infinity is an error, not a NaN result).
+pub fn finite(name: &str, x: f64) -> PyResult<f64> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(value_error(format!("`{name}` = {x}: must be a finite number")))
+    }
+}
+
+/// Every element of `xs` finite, else a `ValueError` naming `name[i]` and its value.
+pub fn all_finite<'a>(name: &str, xs: impl IntoIterator<Item = &'a f64>) -> PyResult<()> {
+    for (i, x) in xs.into_iter().enumerate() {
+        if !x.is_finite() {
+            return Err(value_error(format!(
+                "`{name}[{i}]` = {x}: must be a finite number"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The exception for an output writer's error, with its text: `FileExistsError` for a

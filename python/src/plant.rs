@@ -10,7 +10,7 @@ use vscpid_plant::{
     TwoChamberSpec,
 };
 
-use crate::errors::{runtime_error, value_error};
+use crate::errors::{all_finite, finite, runtime_error, value_error};
 use crate::scenario::dict_to_value;
 
 /// A plant with its input held over one interval (zero-order hold): the ODE RK4 integrates.
@@ -36,6 +36,7 @@ fn state<const N: usize>(x: StateArg<'_>) -> PyResult<[f64; N]> {
             a.len()
         )));
     }
+    all_finite("x", a.iter())?;
     let mut out = [0.0; N];
     for (o, v) in out.iter_mut().zip(a.iter()) {
         *o = *v;
@@ -43,12 +44,17 @@ fn state<const N: usize>(x: StateArg<'_>) -> PyResult<[f64; N]> {
     Ok(out)
 }
 
-fn input(spool_command_m: f64, load_force_n: f64, load_force_rate_n_per_s: f64) -> PlantInput {
-    PlantInput {
-        spool_command_m,
-        load_force_n,
-        load_force_rate_n_per_s,
-    }
+/// The held inputs, each checked finite (a `ValueError` naming the argument otherwise).
+fn input(
+    spool_command_m: f64,
+    load_force_n: f64,
+    load_force_rate_n_per_s: f64,
+) -> PyResult<PlantInput> {
+    Ok(PlantInput {
+        spool_command_m: finite("spool_command_m", spool_command_m)?,
+        load_force_n: finite("load_force_n", load_force_n)?,
+        load_force_rate_n_per_s: finite("load_force_rate_n_per_s", load_force_rate_n_per_s)?,
+    })
 }
 
 fn ode_error(e: OdeError) -> PyErr {
@@ -122,14 +128,11 @@ macro_rules! plant_class {
                 load_force_n: f64,
                 load_force_rate_n_per_s: f64,
             ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let t = finite("t", t)?;
                 let x = state::<$n>(x)?;
+                let input = input(spool_command_m, load_force_n, load_force_rate_n_per_s)?;
                 let mut dx = [0.0; $n];
-                self.model.derivatives(
-                    t,
-                    &x,
-                    &input(spool_command_m, load_force_n, load_force_rate_n_per_s),
-                    &mut dx,
-                );
+                self.model.derivatives(t, &x, &input, &mut dx);
                 Ok(PyArray1::from_slice(py, &dx))
             }
 
@@ -147,10 +150,8 @@ macro_rules! plant_class {
                 load_force_rate_n_per_s: f64,
             ) -> PyResult<Bound<'py, PyDict>> {
                 let x = state::<$n>(x)?;
-                let o = self.model.outputs(
-                    &x,
-                    &input(spool_command_m, load_force_n, load_force_rate_n_per_s),
-                );
+                let input = input(spool_command_m, load_force_n, load_force_rate_n_per_s)?;
+                let o = self.model.outputs(&x, &input);
                 let d = PyDict::new(py);
                 d.set_item("position_m", o.position_m)?;
                 d.set_item("velocity_m_s", o.velocity_m_s)?;
@@ -163,15 +164,20 @@ macro_rules! plant_class {
             }
 
             /// The state at rest at `position_m` (m) holding `load_force_n` (N) with the valve
-            /// closed.
+            /// closed. A non-finite argument raises `ValueError` naming it.
             #[pyo3(signature = (position_m = 0.0, load_force_n = 0.0))]
             fn rest_state<'py>(
                 &self,
                 py: Python<'py>,
                 position_m: f64,
                 load_force_n: f64,
-            ) -> Bound<'py, PyArray1<f64>> {
-                PyArray1::from_slice(py, &self.model.rest_state(position_m, load_force_n))
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let position_m = finite("position_m", position_m)?;
+                let load_force_n = finite("load_force_n", load_force_n)?;
+                Ok(PyArray1::from_slice(
+                    py,
+                    &self.model.rest_state(position_m, load_force_n),
+                ))
             }
 
             /// Integrates one sample: the state after `dt` (s) from `x` at time `t_s`, with the
@@ -195,9 +201,11 @@ macro_rules! plant_class {
                 t_s: f64,
             ) -> PyResult<Bound<'py, PyArray1<f64>>> {
                 let mut x = state::<$n>(x)?;
+                let dt = finite("dt", dt)?;
+                let t_s = finite("t_s", t_s)?;
                 let sys = Held {
                     plant: &self.model,
-                    input: input(spool_command_m, load_force_n, load_force_rate_n_per_s),
+                    input: input(spool_command_m, load_force_n, load_force_rate_n_per_s)?,
                 };
                 integrate_rk4(&sys, t_s, t_s + dt, substeps, &mut x).map_err(ode_error)?;
                 Ok(PyArray1::from_slice(py, &x))

@@ -184,8 +184,9 @@ impl PyScenario {
         times_s: PyArrayLike1<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let reference = self.inner.build_reference().map_err(value_error)?;
-        let samples: Vec<_> = times_s
-            .as_array()
+        let times = times_s.as_array();
+        crate::errors::all_finite("times_s", times.iter())?;
+        let samples: Vec<_> = times
             .iter()
             .map(|&t| reference.sample(t))
             .collect();

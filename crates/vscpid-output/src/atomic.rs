@@ -227,9 +227,9 @@ pub fn prepare_output_dir(dir: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// Creates `dir` (and its parents) after checking that it is not a file or special node and
-/// that no symbolic link lies on the way from a prepared output root down to it.
-pub(crate) fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
+/// `NotADirectory` when `dir` exists and is neither a directory nor a link to one (a file, a
+/// device such as `/dev/full`, a fifo).
+pub(crate) fn refuse_non_directory(dir: &Path) -> Result<(), OutputError> {
     if let Ok(meta) = fs::symlink_metadata(dir) {
         let dir_or_link_to_dir = meta.is_dir() || (meta.file_type().is_symlink() && dir.is_dir());
         if !dir_or_link_to_dir {
@@ -239,6 +239,13 @@ pub(crate) fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
             });
         }
     }
+    Ok(())
+}
+
+/// Creates `dir` (and its parents) after checking that it is not a file or special node and
+/// that no symbolic link lies on the way from a prepared output root down to it.
+pub(crate) fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
+    refuse_non_directory(dir)?;
     check_no_link_below_root(dir)?;
     fs::create_dir_all(dir)
         .map_err(|e| OutputError::io("cannot create output directory", dir, e))?;

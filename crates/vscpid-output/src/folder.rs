@@ -308,6 +308,9 @@ fn lock(dir: &Path) -> Result<File, OutputError> {
 /// module docs. Fails (naming `dir`) when it cannot be created or written, is not empty and
 /// holds no vscpid manifest, or is being written by another vscpid writer.
 pub fn begin(dir: &Path, command: &str, inputs: Inputs) -> Result<OutputDir, OutputError> {
+    // What `dir` is, first: a file or a device (`/dev/full`) is named as such, not through a
+    // failed read of a manifest inside it.
+    atomic::refuse_non_directory(dir)?;
     // Before anything is created: never a lock file in someone else's folder.
     previous_files(dir)?;
     create_output_dir(dir)?;
@@ -660,6 +663,28 @@ mod tests {
         run(&d).finish().unwrap();
         let m = Manifest::read(&d).unwrap().unwrap();
         assert!(m.complete && m.files.is_empty(), "{m:?}");
+    }
+
+    /// A device or a file given as the folder is named as what it is (not "File exists" or a
+    /// failed manifest read), and nothing is created.
+    #[test]
+    fn a_device_or_a_file_as_the_folder_is_refused_naming_what_it_is() {
+        let t = tempfile::tempdir().unwrap();
+        let file = t.path().join("notes.txt");
+        fs::write(&file, "mine").unwrap();
+        for (path, kind) in [(Path::new("/dev/full"), "character device"), (&file, "file")] {
+            if !path.exists() {
+                continue;
+            }
+            let e = begin(path, "test", Inputs::new()).err().unwrap().to_string();
+            assert!(
+                e.contains(&path.display().to_string()) && e.contains(kind),
+                "{e}"
+            );
+            assert!(e.contains("not a directory") && !e.contains("File exists"), "{e}");
+        }
+        assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
+        assert_eq!(fs::read_dir(t.path()).unwrap().count(), 1);
     }
 
     /// A subfolder must lie inside the open folder.
