@@ -46,6 +46,10 @@ pub enum IdentifyError {
     /// No start of the fit reached a finite cost.
     #[error("the fit failed from every start: {0}")]
     Fit(String),
+    /// The caller's cancel flag was set ([`crate::identify_with_cancel`]): the fit stopped
+    /// before its end; nothing was estimated.
+    #[error("the identification was cancelled")]
+    Cancelled,
 }
 
 impl IdentifyError {

@@ -2,7 +2,8 @@
 //! an identifiability report.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use vscpid_plant::ValveDynamics;
@@ -253,6 +254,32 @@ pub fn identify(
     options: &IdentifyOptions,
     progress: &(dyn Fn(&Progress) + Sync),
 ) -> Result<Identification, IdentifyError> {
+    let never = Arc::new(AtomicBool::new(false));
+    identify_with_cancel(scenario, fit, validate, options, progress, never)
+}
+
+/// [`identify`] that stops early once `cancel` is set (from another thread, a signal
+/// handler, …): no model replay starts after that (each takes one simulation of the records,
+/// so the call returns within about one replay) and the result is
+/// [`IdentifyError::Cancelled`].
+///
+/// # Errors
+/// As [`identify`], and [`IdentifyError::Cancelled`].
+pub fn identify_with_cancel(
+    scenario: &Scenario,
+    fit: &[Record],
+    validate: &[Record],
+    options: &IdentifyOptions,
+    progress: &(dyn Fn(&Progress) + Sync),
+    cancel: Arc<AtomicBool>,
+) -> Result<Identification, IdentifyError> {
+    let stopped = || -> Result<(), IdentifyError> {
+        if cancel.load(Ordering::Relaxed) {
+            Err(IdentifyError::Cancelled)
+        } else {
+            Ok(())
+        }
+    };
     options.validate()?;
     if fit.is_empty() {
         return Err(IdentifyError::option(
@@ -313,6 +340,7 @@ pub fn identify(
         prepared: fit.iter().map(prepare).collect(),
         compared: fit.iter().map(signals_of).collect(),
         anchored: options.anchor_interval_s > 0.0,
+        cancel: Arc::clone(&cancel),
     };
     if model.compared.iter().all(|c| c.signals.is_empty()) {
         return Err(IdentifyError::data(
@@ -372,6 +400,7 @@ pub fn identify(
             o
         })
         .collect();
+    stopped()?;
     let failed_cost = 0.5 * crate::model::FAILED_RESIDUAL.powi(2);
     let best_index = outcomes
         .iter()
@@ -396,6 +425,7 @@ pub fn identify(
         });
         outcomes[best_index] = o;
     }
+    stopped()?;
     let best = outcomes[best_index].clone();
     let mut estimate = best.estimate.clone();
     // Noise re-estimation rounds.
@@ -425,7 +455,9 @@ pub fn identify(
         estimate = o.estimate;
     }
 
+    stopped()?;
     let cov = covariance(&model, &estimate, &sigma);
+    stopped()?;
     progress(&Progress {
         stage: "statistics".into(),
         replays: replays.load(Ordering::Relaxed),
@@ -522,6 +554,7 @@ pub fn identify(
                 prepared: vec![prepare(r)],
                 compared: vec![signals_of(r)],
                 anchored: model.anchored,
+                cancel: Arc::clone(&cancel),
             };
             single.raw_residuals(&estimate, model.anchored)
         })

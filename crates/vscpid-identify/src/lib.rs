@@ -29,7 +29,9 @@ pub mod stats;
 pub use error::IdentifyError;
 pub use excite::{excite, Excitation, ExcitationKind, ExciteOptions};
 pub use fit::Progress;
-pub use identify::{identify, Identification, IdentifyOptions, InputChoice, NoiseLevel};
+pub use identify::{
+    identify, identify_with_cancel, Identification, IdentifyOptions, InputChoice, NoiseLevel,
+};
 pub use record::{ColumnMap, Record, Signal};
 pub use replay::InputKind;
 pub use report::{Finding, FindingKind, ParameterEstimate, RecordComparison, SignalFit};

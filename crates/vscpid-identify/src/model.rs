@@ -1,6 +1,9 @@
 //! The model side of a fit: the working scenario, its records prepared for replay, and the
 //! weighted residuals of a parameter vector.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use vscpid_plant::ParameterScaling;
 use vscpid_plant::ValveDynamics;
 use vscpid_sim::scenario::{PlantModelKind, Scenario, ScenarioPlants};
@@ -52,6 +55,9 @@ pub struct FitModel {
     pub compared: Vec<Compared>,
     /// Whether the cost re-anchors the position.
     pub anchored: bool,
+    /// The caller's cancel flag: once set, no replay runs (every residual evaluation fails at
+    /// once, so an optimiser in progress ends within its next evaluations).
+    pub cancel: Arc<AtomicBool>,
 }
 
 /// Residual value of a sample when the replay fails (in noise standard deviations): large
@@ -66,6 +72,11 @@ impl FitModel {
     pub fn plants_at(&self, p: &[f64]) -> Result<ScenarioPlants, IdentifyError> {
         let s = self.space.scenario_at(p)?;
         Ok(s.build_plants()?)
+    }
+
+    /// `true` once the caller's cancel flag is set.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
     }
 
     /// The same fit on the first `seconds` of each record (whole records when shorter).
@@ -95,6 +106,7 @@ impl FitModel {
             records,
             compared: self.compared.clone(),
             anchored: self.anchored,
+            cancel: Arc::clone(&self.cancel),
         }
     }
 
@@ -123,6 +135,9 @@ impl FitModel {
     /// record, sample by sample, signal by signal), the model at `p`; `None` when the
     /// parameters are invalid or the replay blows up.
     pub fn raw_residuals(&self, p: &[f64], anchored: bool) -> Option<Vec<f64>> {
+        if self.cancelled() {
+            return None;
+        }
         let plants = self.plants_at(p).ok()?;
         let mut out = Vec::with_capacity(self.residual_count());
         for ((record, prep), cmp) in self.records.iter().zip(&self.prepared).zip(&self.compared) {

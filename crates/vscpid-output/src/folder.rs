@@ -672,16 +672,25 @@ mod tests {
         let t = tempfile::tempdir().unwrap();
         let file = t.path().join("notes.txt");
         fs::write(&file, "mine").unwrap();
-        for (path, kind) in [(Path::new("/dev/full"), "character device"), (&file, "file")] {
+        for (path, kind) in [
+            (Path::new("/dev/full"), "character device"),
+            (&file, "file"),
+        ] {
             if !path.exists() {
                 continue;
             }
-            let e = begin(path, "test", Inputs::new()).err().unwrap().to_string();
+            let e = begin(path, "test", Inputs::new())
+                .err()
+                .unwrap()
+                .to_string();
             assert!(
                 e.contains(&path.display().to_string()) && e.contains(kind),
                 "{e}"
             );
-            assert!(e.contains("not a directory") && !e.contains("File exists"), "{e}");
+            assert!(
+                e.contains("not a directory") && !e.contains("File exists"),
+                "{e}"
+            );
         }
         assert_eq!(fs::read_to_string(&file).unwrap(), "mine");
         assert_eq!(fs::read_dir(t.path()).unwrap().count(), 1);

@@ -37,6 +37,10 @@ pub enum TuneError {
     /// No evaluated candidate meets every constraint.
     #[error("{0}")]
     Infeasible(String),
+    /// The caller's cancel flag was set ([`crate::tune::tune_with_cancel`]): the tuning
+    /// stopped before its end; nothing was chosen.
+    #[error("the tuning was cancelled")]
+    Cancelled,
     /// The scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),

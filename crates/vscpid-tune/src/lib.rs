@@ -20,4 +20,4 @@ pub mod tune;
 pub use constraints::{Enforce, Limits};
 pub use error::TuneError;
 pub use plants::PlantSpread;
-pub use tune::{tune, Aggregate, Evaluation, TuneOptions, TuneResult};
+pub use tune::{tune, tune_with_cancel, Aggregate, Evaluation, TuneOptions, TuneResult};

@@ -22,6 +22,7 @@
 //! seed.
 
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 use argmin::core::{CostFunction, Executor};
@@ -265,6 +266,8 @@ struct Evaluator<'a> {
     options: &'a TuneOptions,
     theorem1: Option<&'a Theorem1Fn<'a>>,
     vs_law: bool,
+    /// The caller's cancel flag ([`tune_with_cancel`]).
+    cancel: &'a AtomicBool,
 }
 
 /// The delay (whole samples) between a sample and the application of its output:
@@ -283,6 +286,11 @@ impl Evaluator<'_> {
             .par_iter()
             .zip(&plants.responses)
             .map(|(p, resp)| -> Result<_, TuneError> {
+                // Checked before each plant's run: a set flag ends the evaluation (and the
+                // search, which fails with it) within one run.
+                if self.cancel.load(Ordering::Relaxed) {
+                    return Err(TuneError::Cancelled);
+                }
                 let s = self.keys.apply(p, values)?;
                 let linear = resp.as_ref().and_then(|r| r.margins(&s.controllers[idx]));
                 let pl = PlantLimits::of(&s);
@@ -487,6 +495,47 @@ pub fn tune(
     theorem1: Option<&Theorem1Fn<'_>>,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<TuneResult, TuneError> {
+    tune_with_cancel(
+        base,
+        spread,
+        options,
+        theorem1,
+        progress,
+        &AtomicBool::new(false),
+    )
+}
+
+/// [`tune`] that stops early once `cancel` is set (from another thread, a signal handler,
+/// …): no plant run starts after that (each candidate is one run per plant, so the call
+/// returns within about one run) and the result is [`TuneError::Cancelled`].
+///
+/// # Errors
+/// As [`tune`], and [`TuneError::Cancelled`].
+pub fn tune_with_cancel(
+    base: &Scenario,
+    spread: &PlantSpread,
+    options: &TuneOptions,
+    theorem1: Option<&Theorem1Fn<'_>>,
+    progress: &(dyn Fn(&str) + Sync),
+    cancel: &AtomicBool,
+) -> Result<TuneResult, TuneError> {
+    let r = tune_inner(base, spread, options, theorem1, progress, cancel);
+    // A cancelled search fails inside the optimiser with the evaluation's error as text:
+    // the flag says what it was.
+    if cancel.load(Ordering::Relaxed) {
+        return Err(TuneError::Cancelled);
+    }
+    r
+}
+
+fn tune_inner(
+    base: &Scenario,
+    spread: &PlantSpread,
+    options: &TuneOptions,
+    theorem1: Option<&Theorem1Fn<'_>>,
+    progress: &(dyn Fn(&str) + Sync),
+    cancel: &AtomicBool,
+) -> Result<TuneResult, TuneError> {
     let o = options;
     if !(1..=100_000).contains(&o.plants) {
         return Err(TuneError::option("--plants", o.plants, "in [1, 100000]"));
@@ -577,6 +626,7 @@ pub fn tune(
         options: o,
         theorem1,
         vs_law,
+        cancel,
     };
     let start_values = keys.starts();
     let start = ev.evaluate(&start_values, &in_sample)?;
