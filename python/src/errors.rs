@@ -16,7 +16,9 @@ pub fn finite(name: &str, x: f64) -> PyResult<f64> {
     if x.is_finite() {
         Ok(x)
     } else {
-        Err(value_error(format!("`{name}` = {x}: must be a finite number")))
+        Err(value_error(format!(
+            "`{name}` = {x}: must be a finite number"
+        )))
     }
 }
 

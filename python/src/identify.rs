@@ -7,9 +7,12 @@ use std::path::PathBuf;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
 use vscpid_identify::{
-    excite, identify, ColumnMap, ExcitationKind, ExciteOptions, Identification, IdentifyError,
-    IdentifyOptions, InputChoice, Record, Signal,
+    excite, identify_with_cancel, ColumnMap, ExcitationKind, ExciteOptions, Identification,
+    IdentifyError, IdentifyOptions, InputChoice, Record, Signal,
 };
 
 use crate::errors::{runtime_error, value_error};
@@ -292,9 +295,13 @@ pub fn identify_records<'py>(
         .build()
         .map_err(runtime_error)?;
     let s = scenario.inner.clone();
-    // Ctrl-C raises KeyboardInterrupt at once (the fit ends in the background).
-    let id = crate::interrupt::run_detached(py, move || {
-        pool.install(|| identify(&s, &fit_records, &val_records, &options, &|_| {}))
+    // Ctrl-C stops the fit within one model replay (KeyboardInterrupt).
+    let cancel = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&cancel);
+    let id = crate::interrupt::run_with(py, &flag, move |_| {
+        pool.install(move || {
+            identify_with_cancel(&s, &fit_records, &val_records, &options, &|_| {}, cancel)
+        })
     })?
     .map_err(identify_error)?;
     result_dict(py, id)

@@ -2,10 +2,11 @@
 //! calling thread checks Python's signals (`PyErr_CheckSignals`, which acts on the main thread
 //! only) every [`POLL`]. A `KeyboardInterrupt` (or any exception a signal handler raises) sets
 //! the flag the work observes through the library's own stop hooks
-//! (`vscpid_sim::Observer::interrupted`, `vscpid_study::Evaluator::interrupted`); the call
-//! waits for the work to stop (within one check interval of the simulator: 1024 samples, or
-//! one group of study runs), its temporaries removed by the output writer, and raises the
-//! exception.
+//! (`vscpid_sim::Observer::interrupted`, `vscpid_study::Evaluator::interrupted`, the cancel
+//! flags of `vscpid_identify::identify_with_cancel` and `vscpid_tune::tune_with_cancel`); the
+//! call waits for the work to stop (within one check interval of the simulator: 1024 samples,
+//! one group of study runs, one model replay of an identification, one plant run of a
+//! tuning), its temporaries removed by the output writer, and raises the exception.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -23,12 +24,23 @@ pub const POLL: Duration = Duration::from_millis(50);
 /// The signal handler's exception (`KeyboardInterrupt`) once `work` has stopped; a
 /// `RuntimeError` when `work` panicked.
 pub fn run<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> T + Send) -> PyResult<T> {
-    let stop = AtomicBool::new(false);
+    run_with(py, &AtomicBool::new(false), work)
+}
+
+/// [`run`] with the caller's stop flag `stop` (an `Arc` the library holds, for
+/// `vscpid_identify::identify_with_cancel`).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with<T: Send>(
+    py: Python<'_>,
+    stop: &AtomicBool,
+    work: impl FnOnce(&AtomicBool) -> T + Send,
+) -> PyResult<T> {
     let mut raised: Option<PyErr> = None;
     let result = py.detach(|| {
         std::thread::scope(|scope| {
             let caller = std::thread::current();
-            let stop = &stop;
             let handle = scope.spawn(move || {
                 let out = work(stop);
                 caller.unpark();
@@ -50,36 +62,6 @@ pub fn run<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> T + Send) 
         return Err(e);
     }
     result.map_err(|_| runtime_error("internal: the worker thread panicked"))
-}
-
-/// Runs `work` on a thread of its own, the GIL released, for the library calls without a stop
-/// hook (identification, tuning): on Ctrl-C the call raises `KeyboardInterrupt` at once and
-/// the work finishes in the background, its result dropped (these calls write no files).
-///
-/// # Errors
-/// The signal handler's exception; a `RuntimeError` when `work` panicked.
-pub fn run_detached<T: Send + 'static>(
-    py: Python<'_>,
-    work: impl FnOnce() -> T + Send + 'static,
-) -> PyResult<T> {
-    let (send, receive) = std::sync::mpsc::channel();
-    std::thread::Builder::new()
-        .name("vscpid-call".into())
-        .spawn(move || {
-            let _ = send.send(work());
-        })
-        .map_err(runtime_error)?;
-    py.detach(move || loop {
-        match receive.recv_timeout(POLL) {
-            Ok(out) => return Ok(out),
-            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(runtime_error("internal: the worker thread panicked"))
-            }
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                Python::attach(|py| py.check_signals())?;
-            }
-        }
-    })
 }
 
 /// A `vscpid_sim` observer that asks the run to stop once `flag` is set.

@@ -186,10 +186,7 @@ impl PyScenario {
         let reference = self.inner.build_reference().map_err(value_error)?;
         let times = times_s.as_array();
         crate::errors::all_finite("times_s", times.iter())?;
-        let samples: Vec<_> = times
-            .iter()
-            .map(|&t| reference.sample(t))
-            .collect();
+        let samples: Vec<_> = times.iter().map(|&t| reference.sample(t)).collect();
         let d = PyDict::new(py);
         let col = |f: fn(&vscpid_sim::reference::ReferenceSample) -> f64| {
             PyArray1::from_vec(py, samples.iter().map(f).collect())

@@ -9,7 +9,7 @@ use vscpid_study::sim::MetricKind;
 use vscpid_tune::constraints::NAMES;
 use vscpid_tune::plants::IdentifiedParameter;
 use vscpid_tune::{
-    tune, Aggregate, Enforce, Evaluation, Limits, PlantSpread, TuneError, TuneOptions,
+    tune_with_cancel, Aggregate, Enforce, Evaluation, Limits, PlantSpread, TuneError, TuneOptions,
 };
 
 use crate::errors::{runtime_error, value_error};
@@ -178,15 +178,16 @@ pub fn tune_controller<'py>(
         .num_threads(threads)
         .build()
         .map_err(runtime_error)?;
-    // Ctrl-C raises KeyboardInterrupt at once (the tuning ends in the background).
-    let r = crate::interrupt::run_detached(py, move || {
+    // Ctrl-C stops the tuning within one plant run (KeyboardInterrupt).
+    let r = crate::interrupt::run(py, |stop| {
         pool.install(|| {
-            tune(
+            tune_with_cancel(
                 &base,
                 &spread,
                 &options,
                 Some(&vscpid_paper::theorem1_margins),
                 &|_| {},
+                stop,
             )
         })
     })?

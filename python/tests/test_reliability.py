@@ -16,6 +16,8 @@ import pytest
 
 import vscpid
 
+REPO = Path(__file__).resolve().parents[2]
+
 
 def python(code: str, timeout: float = 120) -> subprocess.CompletedProcess:
     """Runs ``code`` in a fresh interpreter; a crash shows as a negative return code."""
@@ -143,9 +145,25 @@ def test_ctrl_c_stops_a_long_run_within_seconds():
     assert took < 5, f"{took:.1f} s after SIGINT"
 
 
-def test_ctrl_c_ends_a_long_tune_at_once():
-    """Tuning has no stop hook of its own: the call raises KeyboardInterrupt at once and the
-    tuning ends in the background (it writes no files)."""
+# After the KeyboardInterrupt the subprocess measures the CPU time its process uses over 1.5 s:
+# work still running in a background thread would use about as much (or more) as the time.
+AFTER_INTERRUPT = """
+        except KeyboardInterrupt:
+            import time
+            c0 = time.process_time()
+            time.sleep(1.5)
+            print("KeyboardInterrupt", time.process_time() - c0)
+"""
+
+
+def _idle_cpu_after(out: str) -> float:
+    line = next(l for l in out.splitlines() if l.startswith("KeyboardInterrupt"))
+    return float(line.split()[1])
+
+
+def test_ctrl_c_stops_a_long_tune_within_a_second():
+    """Ctrl-C during `tune` raises KeyboardInterrupt within seconds and the tuning has stopped
+    (the library's cancel flag, asked before every plant run): the process is idle after it."""
     took, out = interrupted(
         """
         import vscpid
@@ -153,9 +171,84 @@ def test_ctrl_c_ends_a_long_tune_at_once():
         print("started", flush=True)
         try:
             vscpid.tune(s, ["kp", "kd"], controller="PID", plants=64, evaluations=2000)
-        except KeyboardInterrupt:
-            print("KeyboardInterrupt")
         """
+        + AFTER_INTERRUPT
     )
     assert "KeyboardInterrupt" in out
     assert took < 5, f"{took:.1f} s after SIGINT"
+    idle = _idle_cpu_after(out)
+    assert idle < 0.3, f"{idle:.2f} CPU-s used in the 1.5 s after the interrupt"
+
+
+def test_ctrl_c_stops_a_long_identify_within_a_second():
+    """Ctrl-C during `identify` raises KeyboardInterrupt within seconds and the fit has
+    stopped (the library's cancel flag, asked before every model replay)."""
+    took, out = interrupted(
+        f"""
+        import vscpid
+        truth = vscpid.Scenario.from_file({str(REPO / "examples" / "twochamber-dynamic.toml")!r})
+        ex = vscpid.excite(truth, seed=11)
+        t = truth.to_dict()["plant"]["twochamber"]
+        keys = ["plant.twochamber.bulk_modulus_pa", "plant.twochamber.viscous_damping_n_s_per_m",
+                "plant.twochamber.discharge_coefficient"]
+        start = {{k: t[k.rsplit(".", 1)[1]] * f for k, f in zip(keys, [1.5, 0.5, 1.5])}}
+        print("started", flush=True)
+        try:
+            vscpid.identify(truth, ex.record, fit=keys, start=start, starts=64)
+        """
+        + AFTER_INTERRUPT
+    )
+    assert "KeyboardInterrupt" in out
+    assert took < 5, f"{took:.1f} s after SIGINT"
+    idle = _idle_cpu_after(out)
+    assert idle < 0.3, f"{idle:.2f} CPU-s used in the 1.5 s after the interrupt"
+
+
+NAN, INF = float("nan"), float("inf")
+
+
+def _float_cases():
+    P, T = vscpid.plant.PaperModel(), vscpid.plant.TwoChamberModel()
+    s = vscpid.Scenario.builtin("paper-dynamic")
+    return {
+        "rest_state position_m": (lambda: P.rest_state(position_m=NAN), "`position_m` = NaN"),
+        "rest_state load_force_n": (lambda: T.rest_state(load_force_n=INF), "`load_force_n` = inf"),
+        "derivatives t": (lambda: P.derivatives(NAN, [0, 0, 0], 0.0), "`t` = NaN"),
+        "derivatives x": (lambda: P.derivatives(0.0, [0, NAN, 0], 0.0), "`x[1]` = NaN"),
+        "derivatives spool": (lambda: P.derivatives(0.0, [0, 0, 0], -INF), "`spool_command_m` = -inf"),
+        "outputs load": (lambda: T.outputs(T.rest_state(), load_force_n=NAN), "`load_force_n` = NaN"),
+        "step dt": (lambda: P.step([0, 0, 0], NAN, 1e-4), "`dt` = NaN"),
+        "step rate": (lambda: P.step([0, 0, 0], 1e-4, 0.0, load_force_rate_n_per_s=INF),
+                      "`load_force_rate_n_per_s` = inf"),
+        "step t_s": (lambda: T.step(T.rest_state(), 1e-4, 0.0, t_s=NAN), "`t_s` = NaN"),
+        "reference times": (lambda: s.reference([0.0, NAN]), "`times_s[1]` = NaN"),
+        # The library's range checks name the option as the CLI spells it.
+        "reproduce duration": (lambda: vscpid.reproduce(duration_s=NAN), "duration_s = NaN"),
+        "excite duration": (lambda: vscpid.excite(s, duration_s=NAN), "--duration = NaN"),
+        "excite amplitude": (lambda: vscpid.excite(s, amplitude=INF), "--amplitude = inf"),
+        "tune required_fraction": (lambda: vscpid.tune(s, ["kp"], controller="PID",
+                                                       required_fraction=NAN),
+                                   "--required-fraction = NaN"),
+    }
+
+
+@pytest.mark.parametrize("case", list(_float_cases()))
+def test_non_finite_floats_are_value_errors_naming_the_argument(case):
+    """Every float a Python entry takes is checked: NaN or an infinity raises ValueError naming
+    the argument (the plant methods, Scenario.reference; the study, identification and tuning
+    options through the library's own range checks), never a NaN result. The controllers'
+    ``update`` answers a non-finite signal with ``fault == "NonFiniteInput"`` and ``u = 0``
+    (the firmware's behaviour; test_control.py)."""
+    call, needle = _float_cases()[case]
+    with pytest.raises(ValueError) as e:
+        call()
+    assert needle in str(e.value), str(e.value)
+
+
+def test_montecarlo_into_a_device_names_it_not_file_exists():
+    with pytest.raises(OSError) as e:
+        vscpid.montecarlo("robustness", runs=2, out_dir="/dev/full")
+    text = str(e.value)
+    assert "/dev/full" in text and "character device" in text and "not a directory" in text, text
+    assert "File exists" not in text, text
+    assert not isinstance(e.value, FileExistsError), type(e.value)

@@ -309,7 +309,8 @@ def test_freed_and_foreign_handles_are_errors_and_nothing_reaches_stderr(
     a garbage and a stack pointer as fmi2Component give fmi2Error (3); a second
     fmi2FreeInstance returns; a foreign fmi2FMUstate is fmi2Error and leaves the instance in
     the error state (fmi2DoStep refused, fmi2GetReal allowed) until fmi2Reset; the process
-    exits 0 and the FMU writes nothing on its stderr (no logger is given, so nothing at all)."""
+    exits 0 and the FMU writes nothing on its stderr: its messages go to the host's logger
+    (FMPy's default one prints them on stdout as "[ERROR] ...")."""
     script = tmp_path / "misuse.py"
     script.write_text(MISUSE)
     r = subprocess.run(
@@ -317,7 +318,11 @@ def test_freed_and_foreign_handles_are_errors_and_nothing_reaches_stderr(
         capture_output=True, text=True, timeout=120, env={**os.environ, "RUST_BACKTRACE": "1"})
     assert r.returncode == 0, r.stderr
     assert r.stderr == "", r.stderr
-    assert r.stdout.split("\n")[:-1] == [
+    lines = r.stdout.split("\n")[:-1]
+    logged = [l for l in lines if l.startswith("[")]
+    assert any("fmi2SetFMUstate: FMUstate is not a live state" in l for l in logged), logged
+    assert any("fmi2DoStep is not allowed in mode Error" in l for l in logged), logged
+    assert [l for l in lines if not l.startswith("[")] == [
         "live doStep 0", "foreign state 3", "after error doStep 3", "after error get 0",
         "reset 0", "freed doStep 3", "freed get 3", "second free returned",
         "garbage doStep 3 reset 3", "stack doStep 3 reset 3", "untouched True",
