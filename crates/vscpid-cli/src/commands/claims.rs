@@ -39,7 +39,7 @@ pub struct Args {
     /// Seed of the joint sample.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 4 per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Comma-separated axes to sweep, sample and search (default: all): output_unit,

@@ -59,7 +59,7 @@ pub struct Args {
     /// Seed of the spread of starts.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Worker threads (default: every core).
+    /// Worker threads (default: every core; at most 4 per core).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Column map: CANONICAL=SOURCE or CANONICAL=SOURCE*FACTOR (repeatable), e.g. position_m=x_mm*0.001.

@@ -40,7 +40,7 @@ pub struct Args {
     /// Study seed (default: `[montecarlo] seed`, else 1).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Worker threads (0 = one per core).
+    /// Worker threads (0 = one per core; at most 4 per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Run only the K-th of N contiguous slices of the run indices (1-based), e.g. `2/8`.

@@ -111,7 +111,7 @@ pub struct Args {
     /// `--pareto` alone: 5 levels; `--pareto 1`: pareto.csv from the one search.
     #[arg(long, value_name = "LEVELS", num_args = 0..=1, default_missing_value = "5")]
     pub pareto: Option<usize>,
-    /// Worker threads (default: every core).
+    /// Worker threads (default: every core; at most 4 per core).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Output directory (created if missing).
