@@ -7,9 +7,6 @@ use std::path::PathBuf;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-
 use vscpid_identify::{
     excite, identify_with_cancel, ColumnMap, ExcitationKind, ExciteOptions, Identification,
     IdentifyError, IdentifyOptions, InputChoice, Record, Signal,
@@ -296,11 +293,9 @@ pub fn identify_records<'py>(
         .map_err(runtime_error)?;
     let s = scenario.inner.clone();
     // Ctrl-C stops the fit within one model replay (KeyboardInterrupt).
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&cancel);
-    let id = crate::interrupt::run_with(py, &flag, move |_| {
-        pool.install(move || {
-            identify_with_cancel(&s, &fit_records, &val_records, &options, &|_| {}, cancel)
+    let id = crate::interrupt::run(py, |stop| {
+        pool.install(|| {
+            identify_with_cancel(&s, &fit_records, &val_records, &options, &|_| {}, stop)
         })
     })?
     .map_err(identify_error)?;

@@ -24,23 +24,12 @@ pub const POLL: Duration = Duration::from_millis(50);
 /// The signal handler's exception (`KeyboardInterrupt`) once `work` has stopped; a
 /// `RuntimeError` when `work` panicked.
 pub fn run<T: Send>(py: Python<'_>, work: impl FnOnce(&AtomicBool) -> T + Send) -> PyResult<T> {
-    run_with(py, &AtomicBool::new(false), work)
-}
-
-/// [`run`] with the caller's stop flag `stop` (an `Arc` the library holds, for
-/// `vscpid_identify::identify_with_cancel`).
-///
-/// # Errors
-/// As [`run`].
-pub fn run_with<T: Send>(
-    py: Python<'_>,
-    stop: &AtomicBool,
-    work: impl FnOnce(&AtomicBool) -> T + Send,
-) -> PyResult<T> {
+    let stop = AtomicBool::new(false);
     let mut raised: Option<PyErr> = None;
     let result = py.detach(|| {
         std::thread::scope(|scope| {
             let caller = std::thread::current();
+            let stop = &stop;
             let handle = scope.spawn(move || {
                 let out = work(stop);
                 caller.unpark();

@@ -51,7 +51,7 @@ pub struct StartOutcome {
 }
 
 struct Problem<'a> {
-    model: &'a FitModel,
+    model: &'a FitModel<'a>,
     sigma: [f64; 4],
     q: DVector<f64>,
     r: DVector<f64>,

@@ -3,7 +3,6 @@
 
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Arc;
 
 use rayon::prelude::*;
 use vscpid_plant::ValveDynamics;
@@ -254,8 +253,14 @@ pub fn identify(
     options: &IdentifyOptions,
     progress: &(dyn Fn(&Progress) + Sync),
 ) -> Result<Identification, IdentifyError> {
-    let never = Arc::new(AtomicBool::new(false));
-    identify_with_cancel(scenario, fit, validate, options, progress, never)
+    identify_with_cancel(
+        scenario,
+        fit,
+        validate,
+        options,
+        progress,
+        &AtomicBool::new(false),
+    )
 }
 
 /// [`identify`] that stops early once `cancel` is set (from another thread, a signal
@@ -271,7 +276,7 @@ pub fn identify_with_cancel(
     validate: &[Record],
     options: &IdentifyOptions,
     progress: &(dyn Fn(&Progress) + Sync),
-    cancel: Arc<AtomicBool>,
+    cancel: &AtomicBool,
 ) -> Result<Identification, IdentifyError> {
     let stopped = || -> Result<(), IdentifyError> {
         if cancel.load(Ordering::Relaxed) {
@@ -340,7 +345,7 @@ pub fn identify_with_cancel(
         prepared: fit.iter().map(prepare).collect(),
         compared: fit.iter().map(signals_of).collect(),
         anchored: options.anchor_interval_s > 0.0,
-        cancel: Arc::clone(&cancel),
+        cancel,
     };
     if model.compared.iter().all(|c| c.signals.is_empty()) {
         return Err(IdentifyError::data(
@@ -554,7 +559,7 @@ pub fn identify_with_cancel(
                 prepared: vec![prepare(r)],
                 compared: vec![signals_of(r)],
                 anchored: model.anchored,
-                cancel: Arc::clone(&cancel),
+                cancel,
             };
             single.raw_residuals(&estimate, model.anchored)
         })

@@ -2,7 +2,6 @@
 //! weighted residuals of a parameter vector.
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 
 use vscpid_plant::ParameterScaling;
 use vscpid_plant::ValveDynamics;
@@ -44,7 +43,7 @@ pub fn model_signals(model: PlantModelKind) -> &'static [Signal] {
 
 /// Everything fixed during a fit.
 #[derive(Clone, Debug)]
-pub struct FitModel {
+pub struct FitModel<'a> {
     /// The parameters and the scenario they are written into.
     pub space: ParameterSpace,
     /// The fit records.
@@ -57,14 +56,14 @@ pub struct FitModel {
     pub anchored: bool,
     /// The caller's cancel flag: once set, no replay runs (every residual evaluation fails at
     /// once, so an optimiser in progress ends within its next evaluations).
-    pub cancel: Arc<AtomicBool>,
+    pub cancel: &'a AtomicBool,
 }
 
 /// Residual value of a sample when the replay fails (in noise standard deviations): large
 /// enough that an optimiser's trial step into a region where the model blows up is rejected.
 pub const FAILED_RESIDUAL: f64 = 1e6;
 
-impl FitModel {
+impl FitModel<'_> {
     /// The plant of the scenario with parameter values `p`.
     ///
     /// # Errors
@@ -106,7 +105,7 @@ impl FitModel {
             records,
             compared: self.compared.clone(),
             anchored: self.anchored,
-            cancel: Arc::clone(&self.cancel),
+            cancel: self.cancel,
         }
     }
 

@@ -4,7 +4,6 @@
 mod common;
 
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use common::*;
@@ -17,16 +16,14 @@ fn a_cancel_flag_stops_the_fit_within_a_second() {
     let mut o = options(&truth, [1.5, 0.5, 1.5], 4);
     // A fit of many evaluations: far longer than the bound below without the flag.
     o.patience = 400;
-    let cancel = Arc::new(AtomicBool::new(false));
+    let cancel = AtomicBool::new(false);
     let set_at = std::sync::Mutex::new(None::<Instant>);
     let started = Instant::now();
     let r = std::thread::scope(|scope| {
-        let flag = Arc::clone(&cancel);
-        let set_at = &set_at;
-        scope.spawn(move || {
+        scope.spawn(|| {
             std::thread::sleep(Duration::from_millis(500));
             *set_at.lock().unwrap() = Some(Instant::now());
-            flag.store(true, Ordering::SeqCst);
+            cancel.store(true, Ordering::SeqCst);
         });
         identify_with_cancel(
             &truth,
@@ -34,7 +31,7 @@ fn a_cancel_flag_stops_the_fit_within_a_second() {
             &[],
             &o,
             &|_| {},
-            Arc::clone(&cancel),
+            &cancel,
         )
     });
     let set = set_at
