@@ -19,7 +19,7 @@ class RunResult:
     metrics : dict or None
         The run's metrics and counters keyed like the columns of ``vscpid run``'s
         ``metrics.csv`` (``rmse_m``, ``max_abs_error_m``, ``iae_m_s``, ``settling_time_s``,
-        ..., ``controller_faults``, ``saturated_samples``, ``max_abs_spool_command_m``);
+        ..., ``controller_faults``, ``control_at_limit_samples``, ``max_abs_spool_command_m``);
         ``None`` for a metric that is undefined or never reached (an empty cell in the CSV),
         and ``None`` as a whole when the run stopped before its end.
     columns : dict of numpy arrays

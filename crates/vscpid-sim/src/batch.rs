@@ -506,7 +506,9 @@ where
     // Position, velocity, acceleration of every lane: all the lane-form tail reads of the
     // outputs with ideal sensing (`PlantLanes::kinematics`, the outputs' bits).
     let mut kinematics = [[0.0; L]; 3];
-    let kinematics_only = lane_tail && all_ideal;
+    // The saturation metrics read the spool position, which only the full outputs carry.
+    let kinematics_only = lane_tail && all_ideal && !needs.saturation;
+    let mut spool_position = [0.0; L];
     let ts = config.sample_period_s();
     let substeps = config.substeps;
     let mut alive = n;
@@ -562,6 +564,7 @@ where
                 // The positions the lane-form tail reads.
                 for (i, o) in truth.iter().enumerate() {
                     kinematics[0][i] = o.position_m;
+                    spool_position[i] = o.spool_position_m;
                 }
             }
         }
@@ -608,7 +611,7 @@ where
             if let Some(loops) = &mut loops {
                 // What `complete` and the observers do with the record, without the record (a
                 // failed lane's values go on meaningless and are never read).
-                loops.complete(t, steps_taken, &r, &kinematics[0], &out);
+                loops.complete(t, steps_taken, &r, (&kinematics[0], &spool_position), &out);
             } else {
                 for i in 0..n {
                     if core::mem::take(&mut sensed[i]) {

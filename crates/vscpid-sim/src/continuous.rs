@@ -261,7 +261,7 @@ where
             stats.controller_faults += 1;
         }
         if record.control.saturated {
-            stats.saturated_samples += 1;
+            stats.control_at_limit_samples += 1;
         }
         stats.max_abs_spool_command_m = stats
             .max_abs_spool_command_m

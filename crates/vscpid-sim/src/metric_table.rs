@@ -17,7 +17,7 @@
 use crate::scenario::RunSummary;
 
 /// Columns of `metrics.csv` after the key columns and `status` (SI units in the names).
-pub const METRIC_COLUMNS: [&str; 22] = [
+pub const METRIC_COLUMNS: [&str; 25] = [
     "samples",
     "rmse_m",
     "max_abs_error_m",
@@ -37,8 +37,11 @@ pub const METRIC_COLUMNS: [&str; 22] = [
     "recovery_time_s",
     "phase_lag_deg",
     "reversal_roughness_m_per_s",
+    "spool_at_stop_fraction",
+    "spool_command_at_stop_fraction",
+    "control_at_limit_fraction",
     "controller_faults",
-    "saturated_samples",
+    "control_at_limit_samples",
     "max_abs_spool_command_m",
 ];
 
@@ -74,8 +77,11 @@ pub fn metric_cells(summary: Option<&RunSummary>) -> Vec<String> {
         opt(m.recovery_time_s),
         opt(m.phase_lag_deg),
         opt(m.reversal_roughness_m_per_s),
+        opt(m.spool_at_stop_fraction),
+        opt(m.spool_command_at_stop_fraction),
+        m.control_at_limit_fraction.to_string(),
         s.stats.controller_faults.to_string(),
-        s.stats.saturated_samples.to_string(),
+        s.stats.control_at_limit_samples.to_string(),
         s.stats.max_abs_spool_command_m.to_string(),
     ]
 }

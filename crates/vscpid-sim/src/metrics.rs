@@ -31,6 +31,13 @@
 //! * **Reversal roughness**: total variation `Σ|e_k - e_{k-1}|` over the samples within
 //!   `±reversal_window_s` of each sign change of the reference velocity, divided by the time those
 //!   windows cover (m/s); `None` when the reference never reverses.
+//! * **Spool at its stop**: the fraction of the samples at which the spool position is within
+//!   0.1 % of the valve's stroke limit, `|xv| >= 0.999 * spool_stroke_m`, and the
+//!   fraction at which the spool command is (`|xv_cmd| >= 0.999 * spool_stroke_m`: the
+//!   valve clips it, the loop is open); `None` for a plant without a stroke limit. A spool with
+//!   dynamics reaches its stop less often than its command, and a command that changes sign
+//!   every sample may keep it off the stop altogether. **Command at the controller limit**: the
+//!   fraction of the samples at which the controller's own output limits clipped `u`.
 
 use std::f64::consts::PI;
 
@@ -64,6 +71,10 @@ pub struct MetricNeeds {
     pub phase_lag: bool,
     /// `reversal_roughness_m_per_s` (a ring buffer of the reversal window).
     pub reversal_roughness: bool,
+    /// `spool_at_stop_fraction`, `spool_command_at_stop_fraction`,
+    /// `control_at_limit_fraction` (they read the plant's spool
+    /// position, which a lockstep batch with ideal sensing otherwise does not compute).
+    pub saturation: bool,
 }
 
 impl MetricNeeds {
@@ -77,6 +88,7 @@ impl MetricNeeds {
         disturbance: true,
         phase_lag: true,
         reversal_roughness: true,
+        saturation: true,
     };
 
     /// Only the core metrics: samples, RMSE, max |e|, IAE.
@@ -89,6 +101,7 @@ impl MetricNeeds {
         disturbance: false,
         phase_lag: false,
         reversal_roughness: false,
+        saturation: false,
     };
 
     /// The union of two sets.
@@ -102,6 +115,7 @@ impl MetricNeeds {
             disturbance: self.disturbance || o.disturbance,
             phase_lag: self.phase_lag || o.phase_lag,
             reversal_roughness: self.reversal_roughness || o.reversal_roughness,
+            saturation: self.saturation || o.saturation,
         }
     }
 }
@@ -133,6 +147,8 @@ pub struct MetricsConfig {
     pub reversal_window_s: f64,
     /// Controller sample period (s), to size the reversal ring buffer.
     pub sample_period_s: f64,
+    /// The valve's spool stroke limit (m), `None` for a plant without one.
+    pub spool_stroke_m: Option<f64>,
     /// The optional metric groups to compute (default [`MetricNeeds::ALL`]).
     pub needs: MetricNeeds,
 }
@@ -150,6 +166,7 @@ impl MetricsConfig {
             phase_skip_s: 0.0,
             reversal_window_s: 0.02,
             sample_period_s,
+            spool_stroke_m: None,
             needs: MetricNeeds::ALL,
         }
     }
@@ -168,6 +185,12 @@ pub struct MetricsSample {
     pub position_m: f64,
     /// Controller output `u` (controller units).
     pub control: f64,
+    /// Actual spool position `xv` (m).
+    pub spool_position_m: f64,
+    /// Spool command applied from this sample on (m).
+    pub spool_command_m: f64,
+    /// Whether the controller's own output limits clipped `u`.
+    pub control_at_limit: bool,
 }
 
 /// The results. Units follow the field names; `u` is in controller units.
@@ -211,6 +234,14 @@ pub struct Metrics {
     pub phase_lag_deg: Option<f64>,
     /// Error total variation near velocity reversals per second (m/s).
     pub reversal_roughness_m_per_s: Option<f64>,
+    /// Fraction of the samples with the spool at its stroke limit (0–1), `None` for a plant
+    /// without one.
+    pub spool_at_stop_fraction: Option<f64>,
+    /// Fraction of the samples with the spool command at or beyond the stroke limit (0–1),
+    /// `None` for a plant without one.
+    pub spool_command_at_stop_fraction: Option<f64>,
+    /// Fraction of the samples at which the controller's output limits clipped `u` (0–1).
+    pub control_at_limit_fraction: f64,
 }
 
 /// "First sample after the last one outside the band" tracker.
@@ -228,6 +259,19 @@ impl Settle {
         } else if self.candidate.is_none() {
             self.candidate = Some(t);
         }
+    }
+}
+
+/// The spool counts as at its stop from this fraction of the stroke on (first-order spool
+/// dynamics approach the limit only asymptotically).
+pub const SPOOL_STOP_FRACTION: f64 = 0.999;
+
+/// `count / n`, 0 without samples.
+fn fraction(count: u64, n: u64) -> f64 {
+    if n > 0 {
+        count as f64 / n as f64
+    } else {
+        0.0
     }
 }
 
@@ -267,6 +311,9 @@ pub struct MetricsAccumulator {
     dft_r: (f64, f64),
     /// The reversal roughness (one lane of the batch's form).
     roughness: RoughnessLanes<1>,
+    spool_at_stop: u64,
+    spool_command_at_stop: u64,
+    control_at_limit: u64,
 }
 
 impl MetricsAccumulator {
@@ -325,6 +372,9 @@ impl MetricsAccumulator {
             dft_y: (0.0, 0.0),
             dft_r: (0.0, 0.0),
             roughness: RoughnessLanes::new(w),
+            spool_at_stop: 0,
+            spool_command_at_stop: 0,
+            control_at_limit: 0,
         }
     }
 
@@ -423,6 +473,12 @@ impl MetricsAccumulator {
         if needs.reversal_roughness {
             self.roughness.push(k, s.reference_velocity_m_s, &[de]);
         }
+        if needs.saturation {
+            let stop = cfg.spool_stroke_m.unwrap_or(f64::INFINITY) * SPOOL_STOP_FRACTION;
+            self.spool_at_stop += u64::from(s.spool_position_m.abs() >= stop);
+            self.spool_command_at_stop += u64::from(s.spool_command_m.abs() >= stop);
+            self.control_at_limit += u64::from(s.control_at_limit);
+        }
         self.prev = Some(*s);
     }
 
@@ -497,6 +553,13 @@ impl MetricsAccumulator {
             },
             phase_lag_deg,
             reversal_roughness_m_per_s: self.roughness.per_second(0, ts),
+            spool_at_stop_fraction: cfg
+                .spool_stroke_m
+                .map(|_| fraction(self.spool_at_stop, self.n)),
+            spool_command_at_stop_fraction: cfg
+                .spool_stroke_m
+                .map(|_| fraction(self.spool_command_at_stop, self.n)),
+            control_at_limit_fraction: fraction(self.control_at_limit, self.n),
         };
         Self::blank_skipped(m, cfg.needs)
     }
@@ -535,6 +598,11 @@ impl MetricsAccumulator {
         if !needs.reversal_roughness {
             m.reversal_roughness_m_per_s = None;
         }
+        if !needs.saturation {
+            m.spool_at_stop_fraction = None;
+            m.spool_command_at_stop_fraction = None;
+            m.control_at_limit_fraction = nan;
+        }
         m
     }
 }
@@ -560,6 +628,7 @@ mod tests {
                 reference_velocity_m_s: v,
                 position_m: y,
                 control: u,
+                ..Default::default()
             });
         }
         acc.finish()
@@ -695,6 +764,41 @@ mod tests {
         });
         close(m.max_abs_error_extension_m, 1.0, 1e-12);
         close(m.max_abs_error_retraction_m, 0.75, 1.5e-3);
+    }
+
+    #[test]
+    fn spool_at_stop_and_control_at_limit_fractions() {
+        // 1001 samples of a command 3 mm·sin(2πt) against a 2 mm stroke: at the stop where
+        // |sin| >= 0.999·2/3, i.e. for 1 - 2·asin(0.666)/π = 0.5361 of the period; the spool
+        // (clipped to half the command) never; u clipped at every 4th sample (k = 0, 4, …,
+        // 1000: 251 of 1001).
+        let dt = 1e-3;
+        let mut cfg = MetricsConfig::new(1.0, dt);
+        cfg.spool_stroke_m = Some(2e-3);
+        let mut acc = MetricsAccumulator::new(cfg);
+        let mut free = MetricsAccumulator::new(MetricsConfig::new(1.0, dt));
+        for k in 0..=1000u64 {
+            let t = k as f64 * dt;
+            let s = MetricsSample {
+                time_s: t,
+                spool_command_m: 3e-3 * (2.0 * PI * t).sin(),
+                spool_position_m: (1.5e-3 * (2.0 * PI * t).sin()).clamp(-2e-3, 2e-3),
+                control_at_limit: k % 4 == 0,
+                ..Default::default()
+            };
+            acc.push(&s);
+            free.push(&s);
+        }
+        let m = acc.finish();
+        let expect = 1.0 - 2.0 * (0.999f64 * 2.0 / 3.0).asin() / PI;
+        close(m.spool_command_at_stop_fraction.unwrap(), expect, 2e-3);
+        assert_eq!(m.spool_at_stop_fraction, Some(0.0));
+        close(m.control_at_limit_fraction, 251.0 / 1001.0, 1e-15);
+        // No stroke limit: no spool metric; the limit fraction is the controller's alone.
+        let m = free.finish();
+        assert_eq!(m.spool_at_stop_fraction, None);
+        assert_eq!(m.spool_command_at_stop_fraction, None);
+        close(m.control_at_limit_fraction, 251.0 / 1001.0, 1e-15);
     }
 
     #[test]

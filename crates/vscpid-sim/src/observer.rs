@@ -262,6 +262,9 @@ impl Observer for MetricsObserver {
             reference_velocity_m_s: s.reference.velocity_m_s,
             position_m: s.plant.position_m,
             control: s.control.u,
+            spool_position_m: s.plant.spool_position_m,
+            spool_command_m: s.spool_command_m,
+            control_at_limit: s.control.saturated,
         });
     }
 }

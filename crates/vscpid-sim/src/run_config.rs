@@ -116,8 +116,10 @@ pub struct RunStats {
     pub final_time_s: f64,
     /// Samples at which the controller reported a fault (and output its safe value).
     pub controller_faults: u64,
-    /// Samples at which the controller's output limits were active.
-    pub saturated_samples: u64,
+    /// Samples at which the controller's own output limits (`[controller] min_u`/`max_u`)
+    /// clipped `u`. Not the valve: a command beyond the spool's stroke is clipped by the plant,
+    /// counted by the `spool_at_stop_fraction` metric.
+    pub control_at_limit_samples: u64,
     /// Largest |spool command| (m).
     pub max_abs_spool_command_m: f64,
 }

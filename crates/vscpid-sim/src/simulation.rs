@@ -357,7 +357,7 @@ where
             self.stats.controller_faults += 1;
         }
         if out.saturated {
-            self.stats.saturated_samples += 1;
+            self.stats.control_at_limit_samples += 1;
         }
         let mut spool = out.u * self.spool_m_per_unit;
         if let Some(delay) = &mut self.delay {

@@ -52,11 +52,18 @@ pub enum MetricKind {
     Chattering,
     /// `effort`: ∫|u| dt (controller units·s).
     Effort,
+    /// `spool_at_stop`: fraction of the run with the spool at its stroke limit (-).
+    SpoolAtStop,
+    /// `spool_command_at_stop`: fraction of the run with the spool command at or beyond the
+    /// stroke limit (-).
+    SpoolCommandAtStop,
+    /// `control_at_limit`: fraction of the run with `u` at the controller's output limits (-).
+    ControlAtLimit,
 }
 
 impl MetricKind {
     /// Every metric with its name.
-    pub const ALL: [(MetricKind, &'static str); 13] = [
+    pub const ALL: [(MetricKind, &'static str); 16] = [
         (MetricKind::Rmse, "rmse"),
         (MetricKind::MaxAbs, "max_abs"),
         (MetricKind::Iae, "iae"),
@@ -70,6 +77,9 @@ impl MetricKind {
         (MetricKind::ReversalRoughness, "reversal_roughness"),
         (MetricKind::Chattering, "chattering"),
         (MetricKind::Effort, "effort"),
+        (MetricKind::SpoolAtStop, "spool_at_stop"),
+        (MetricKind::SpoolCommandAtStop, "spool_command_at_stop"),
+        (MetricKind::ControlAtLimit, "control_at_limit"),
     ];
 
     /// The default metrics of a study.
@@ -140,6 +150,12 @@ impl MetricKind {
                 control: true,
                 ..core
             },
+            MetricKind::SpoolAtStop
+            | MetricKind::SpoolCommandAtStop
+            | MetricKind::ControlAtLimit => MetricNeeds {
+                saturation: true,
+                ..core
+            },
         }
     }
 
@@ -183,6 +199,18 @@ impl MetricKind {
                     )
                 })
             }
+            MetricKind::SpoolAtStop | MetricKind::SpoolCommandAtStop => {
+                let valve = &s.plant.twochamber;
+                (s.plant.model != PlantModelKind::Twochamber || !valve.spool_saturation).then(
+                    || {
+                        format!(
+                            "metric {} is undefined without a spool stroke limit: it needs \
+                             [plant] model = \"twochamber\" with spool_saturation = true",
+                            self.name()
+                        )
+                    },
+                )
+            }
             _ => None,
         }
     }
@@ -213,6 +241,15 @@ impl MetricKind {
             },
             MetricKind::Chattering => m.chattering_u_per_s,
             MetricKind::Effort => m.effort_abs_u_s,
+            MetricKind::SpoolAtStop => match m.spool_at_stop_fraction {
+                Some(v) => v,
+                None => return undefined("spool_at_stop"),
+            },
+            MetricKind::SpoolCommandAtStop => match m.spool_command_at_stop_fraction {
+                Some(v) => v,
+                None => return undefined("spool_command_at_stop"),
+            },
+            MetricKind::ControlAtLimit => m.control_at_limit_fraction,
         })
     }
 }

@@ -29,7 +29,7 @@ pub(super) struct LoopLanes<const L: usize> {
     rk4_steps: u64,
     final_time_s: f64,
     controller_faults: [u64; L],
-    saturated_samples: [u64; L],
+    control_at_limit_samples: [u64; L],
     max_abs_spool_command_m: [f64; L],
     held_spool_m: [f64; L],
     bound_m: [f64; L],
@@ -55,7 +55,7 @@ impl<const L: usize> LoopLanes<L> {
             rk4_steps: 0,
             final_time_s: 0.0,
             controller_faults: [0; L],
-            saturated_samples: [0; L],
+            control_at_limit_samples: [0; L],
             max_abs_spool_command_m: [0.0; L],
             held_spool_m: [0.0; L],
             bound_m: core::array::from_fn(|i| bounds.get(i).map_or(f64::INFINITY, |b| b.limit_m)),
@@ -91,14 +91,15 @@ impl<const L: usize> LoopLanes<L> {
 
     /// The rest of sample `t` once the laws gave `out`: counters and held spool commands
     /// (`LoopCore::advance`), outcome (`OutcomeObserver::observe`) and metrics of every
-    /// lane at true positions `position` (m); `rk4_steps` were taken since the previous sample.
+    /// lane at true positions `position` and spool positions `spool` (m, read only by the
+    /// saturation metrics); `rk4_steps` were taken since the previous sample.
     #[inline(always)]
     pub(super) fn complete(
         &mut self,
         t: f64,
         rk4_steps: u64,
         reference: &ReferenceSample,
-        position: &[f64; L],
+        (position, spool): (&[f64; L], &[f64; L]),
         out: &OutputLanes<f64, L>,
     ) {
         self.rk4_steps += rk4_steps;
@@ -106,7 +107,7 @@ impl<const L: usize> LoopLanes<L> {
         self.final_time_s = t;
         for i in 0..L {
             self.controller_faults[i] += u64::from(out.fault[i] != Fault::None);
-            self.saturated_samples[i] += u64::from(out.saturated[i]);
+            self.control_at_limit_samples[i] += u64::from(out.saturated[i]);
             let spool = out.u[i] * self.spool_m_per_unit;
             self.max_abs_spool_command_m[i] = self.max_abs_spool_command_m[i].max(spool.abs());
             self.held_spool_m[i] = spool;
@@ -129,6 +130,8 @@ impl<const L: usize> LoopLanes<L> {
             reference.position_m,
             reference.velocity_m_s,
             &out.u,
+            (spool, &self.held_spool_m),
+            &out.saturated,
         );
     }
 
@@ -140,7 +143,7 @@ impl<const L: usize> LoopLanes<L> {
             rhs_evaluations: 4 * self.rk4_steps,
             final_time_s: self.final_time_s,
             controller_faults: self.controller_faults[lane],
-            saturated_samples: self.saturated_samples[lane],
+            control_at_limit_samples: self.control_at_limit_samples[lane],
             max_abs_spool_command_m: self.max_abs_spool_command_m[lane],
         }
     }
@@ -204,6 +207,7 @@ mod tests {
         let ts = config.sample_period_s();
         let mut cfg = MetricsConfig::new(config.duration_s, ts);
         cfg.needs = needs;
+        cfg.spool_stroke_m = Some(2e-3);
         let metric_lanes = MetricLanes::try_new(&[cfg]).expect("lane groups");
         let mut lanes = LoopLanes::<L>::new(&config, &bounds, metric_lanes);
         let mut watches = bounds.map(OutcomeObserver::with_bound);
@@ -246,12 +250,15 @@ mod tests {
                     5.0 * (50.0 * t - i as f64).cos()
                 };
                 out.saturated[i] = (k + i as u64).is_multiple_of(5);
+                truth[i].spool_position_m = (0.5e-3 * out.u[i]).clamp(-2e-3, 2e-3);
                 if i == 1 && (k == 9 || k == 30) {
                     out.fault[i] = Fault::NonFiniteInput;
                 }
             }
             let position = truth.map(|o| o.position_m);
-            lanes.complete(t, if k > 0 { 2 } else { 0 }, &reference, &position, &out);
+            let spool = truth.map(|o| o.spool_position_m);
+            let kinematics = (&position, &spool);
+            lanes.complete(t, if k > 0 { 2 } else { 0 }, &reference, kinematics, &out);
             for i in 0..L {
                 let record = SampleRecord {
                     step: k,
@@ -263,7 +270,7 @@ mod tests {
                         fault: out.fault[i],
                         ..out.lane(i)
                     },
-                    spool_command_m: 0.0,
+                    spool_command_m: out.u[i] * 1e-3,
                     load_force_n: 0.0,
                 };
                 watches[i].on_sample(&record);
@@ -305,7 +312,7 @@ mod tests {
             assert_eq!(stats.rhs_evaluations, 8 * config.last_sample());
             assert_eq!(stats.final_time_s, config.last_sample() as f64 * ts);
             assert_eq!(stats.controller_faults, faults[i]);
-            assert_eq!(stats.saturated_samples, saturated[i]);
+            assert_eq!(stats.control_at_limit_samples, saturated[i]);
             assert_eq!(stats.max_abs_spool_command_m, max_spool[i]);
         }
         // The cases are there: a fault, a NaN, a lane that never left its bound.

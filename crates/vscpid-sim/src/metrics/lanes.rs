@@ -197,6 +197,11 @@ pub(crate) struct MetricLanes<const L: usize> {
     dev_max: [f64; L],
     dist_peak: [f64; L],
     recover: SettleLanes<L>,
+    /// `|xv|` from which the spool is at its stop (m), infinite without a stroke limit.
+    spool_stop_m: f64,
+    spool_at_stop: [u64; L],
+    spool_command_at_stop: [u64; L],
+    control_at_limit: [u64; L],
     /// The previous sample's instant, errors and controls.
     prev: Option<(f64, [f64; L], [f64; L])>,
 }
@@ -222,6 +227,7 @@ impl<const L: usize> MetricLanes<L> {
                 && equal(c.phase_skip_s, first.phase_skip_s)
                 && equal(c.reversal_window_s, first.reversal_window_s)
                 && equal(c.sample_period_s, first.sample_period_s)
+                && c.spool_stroke_m.map(f64::to_bits) == first.spool_stroke_m.map(f64::to_bits)
         };
         if !configs.iter().all(same) {
             return None;
@@ -263,13 +269,21 @@ impl<const L: usize> MetricLanes<L> {
             dev_max: [f64::NEG_INFINITY; L],
             dist_peak: [0.0; L],
             recover: SettleLanes::new(),
+            spool_stop_m: first.spool_stroke_m.unwrap_or(f64::INFINITY)
+                * super::SPOOL_STOP_FRACTION,
+            spool_at_stop: [0; L],
+            spool_command_at_stop: [0; L],
+            control_at_limit: [0; L],
             prev: None,
         })
     }
 
     /// One sample of every lane: the instant, each lane's true position, the reference's
-    /// position and velocity, each lane's control output `u`.
+    /// position and velocity, each lane's control output `u`, spool position and command
+    /// (`valve`, read only by the saturation group) and whether its controller's limits
+    /// clipped `u`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn push(
         &mut self,
         time_s: f64,
@@ -277,6 +291,8 @@ impl<const L: usize> MetricLanes<L> {
         reference_m: f64,
         reference_velocity_m_s: f64,
         control: &[f64; L],
+        valve: (&[f64; L], &[f64; L]),
+        control_at_limit: &[bool; L],
     ) {
         let needs = self.needs;
         let mut e = [0.0; L];
@@ -378,6 +394,15 @@ impl<const L: usize> MetricLanes<L> {
         if needs.reversal_roughness {
             self.roughness.push(k, reference_velocity_m_s, &de);
         }
+        if needs.saturation {
+            let (spool_position_m, spool_command_m) = valve;
+            let stop = self.spool_stop_m;
+            for i in 0..L {
+                self.spool_at_stop[i] += u64::from(spool_position_m[i].abs() >= stop);
+                self.spool_command_at_stop[i] += u64::from(spool_command_m[i].abs() >= stop);
+                self.control_at_limit[i] += u64::from(control_at_limit[i]);
+            }
+        }
         self.prev = Some((time_s, e, *control));
     }
 
@@ -433,6 +458,9 @@ impl<const L: usize> MetricLanes<L> {
         acc.dev_max = self.dev_max[lane];
         acc.dist_peak = self.dist_peak[lane];
         acc.recover = self.recover.lane(lane);
+        acc.spool_at_stop = self.spool_at_stop[lane];
+        acc.spool_command_at_stop = self.spool_command_at_stop[lane];
+        acc.control_at_limit = self.control_at_limit[lane];
         acc
     }
 }
@@ -442,6 +470,9 @@ mod tests {
     use super::*;
     use crate::metrics::MetricsSample;
     use proptest::prelude::*;
+
+    /// The spool stroke of the tests' valve (m).
+    const STROKE_M: f64 = 1.5e-3;
 
     /// A small deterministic generator (xorshift64*), uniform in `[-1, 1)`.
     struct Rng(u64);
@@ -455,8 +486,8 @@ mod tests {
         }
     }
 
-    /// The optional groups of bit `0..8` of `mask` (`error_integrals` … `reversal_roughness`).
-    fn needs_of(mask: u8) -> MetricNeeds {
+    /// The optional groups of bit `0..9` of `mask` (`error_integrals` … `saturation`).
+    fn needs_of(mask: u16) -> MetricNeeds {
         MetricNeeds {
             error_integrals: mask & 1 != 0,
             control: mask & 2 != 0,
@@ -466,11 +497,14 @@ mod tests {
             disturbance: mask & 32 != 0,
             phase_lag: mask & 64 != 0,
             reversal_roughness: mask & 128 != 0,
+            saturation: mask & 256 != 0,
         }
     }
 
     /// One sample at `t` into the lanes and into each lane's scalar accumulator: positions `y`,
-    /// the reference's position and velocity, controls `u`.
+    /// the reference's position and velocity, controls `u`; the spool commands are `u` in mm,
+    /// the spool positions three quarters of it clipped to the stroke; `u` counts as clipped
+    /// where `|u| > 2`.
     fn push_both<const L: usize>(
         lanes: &mut MetricLanes<L>,
         scalar: &mut [MetricsAccumulator; L],
@@ -479,7 +513,10 @@ mod tests {
         (r, rv): (f64, f64),
         u: &[f64; L],
     ) {
-        lanes.push(t, y, r, rv, u);
+        let cmd: [f64; L] = core::array::from_fn(|i| 1e-3 * u[i]);
+        let xv: [f64; L] = core::array::from_fn(|i| (0.75 * cmd[i]).clamp(-STROKE_M, STROKE_M));
+        let limited: [bool; L] = core::array::from_fn(|i| u[i].abs() > 2.0);
+        lanes.push(t, y, r, rv, u, (&xv, &cmd), &limited);
         for (i, acc) in scalar.iter_mut().enumerate() {
             acc.push(&MetricsSample {
                 time_s: t,
@@ -487,6 +524,9 @@ mod tests {
                 reference_velocity_m_s: rv,
                 position_m: y[i],
                 control: u[i],
+                spool_position_m: xv[i],
+                spool_command_m: cmd[i],
+                control_at_limit: limited[i],
             });
         }
     }
@@ -502,7 +542,7 @@ mod tests {
     fn lanes_equal_scalar_accumulators_for_every_subset_of_their_groups() {
         let (duration, dt) = (0.2, 1e-3);
         for step in [None, Some((0.02, 0.0, 0.01))] {
-            for mask in 0..=255u8 {
+            for mask in 0..=511u16 {
                 check(needs_of(mask), step, duration, dt);
             }
         }
@@ -517,6 +557,7 @@ mod tests {
             // A sinusoid of two periods in the run (the phase lag), for the tracking reference.
             cfg.sinusoid_frequency_hz = step.is_none().then_some(10.0);
             cfg.phase_skip_s = 0.05;
+            cfg.spool_stroke_m = Some(STROKE_M);
             // Load events at sample instants (the `>=` of the window), lane 1's before the
             // step (no settling sample: no overshoot), lane 3 without one, lane 4's after the
             // end (no disturbance sample).
@@ -594,6 +635,15 @@ mod tests {
         if needs.reversal_roughness {
             assert!(cases.reversal_roughness_m_per_s.is_some_and(|r| r > 0.0));
         }
+        if needs.saturation {
+            let at_stop = cases.spool_at_stop_fraction.unwrap();
+            let command = cases.spool_command_at_stop_fraction.unwrap();
+            assert!(
+                at_stop > 0.0 && at_stop < command && command < 1.0,
+                "{at_stop} {command}"
+            );
+            assert!(cases.control_at_limit_fraction > 0.0 && cases.control_at_limit_fraction < 1.0);
+        }
         for i in 0..L {
             let got = lanes.accumulator(i, configs[i]).finish();
             let want = scalar[i].finish();
@@ -646,7 +696,7 @@ mod tests {
         /// every lane's metrics are its scalar accumulator's, bit for bit.
         #[test]
         fn lanes_equal_scalar_accumulators_on_random_streams(
-            mask in 0u8..=255,
+            mask in 0u16..=511,
             step in prop::option::of((0.0..0.06f64, -0.01..0.01f64, -0.01..0.01f64)),
             events in prop::array::uniform4(prop::option::of(0u64..130)),
             stream in prop::collection::vec(
@@ -668,6 +718,7 @@ mod tests {
                 cfg.sinusoid_frequency_hz = step.is_none().then_some(50.0);
                 cfg.reversal_window_s = 0.01;
                 cfg.disturbance_time_s = events[i].map(|k| k as f64 * dt);
+                cfg.spool_stroke_m = step.is_some().then_some(STROKE_M);
                 cfg
             });
             let mut lanes = MetricLanes::<L>::try_new(&configs).expect("shared configuration");
@@ -730,6 +781,10 @@ mod tests {
             },
             MetricsConfig {
                 sample_period_s: 2e-3,
+                ..cfg
+            },
+            MetricsConfig {
+                spool_stroke_m: Some(STROKE_M),
                 ..cfg
             },
         ];

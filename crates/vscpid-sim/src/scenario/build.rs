@@ -263,6 +263,10 @@ impl Scenario {
             .iter()
             .map(|d| d.start_time_s())
             .reduce(f64::min);
+        let valve = &self.plant.twochamber;
+        cfg.spool_stroke_m = (self.plant.model == PlantModelKind::Twochamber
+            && valve.spool_saturation)
+            .then_some(valve.spool_stroke_m);
         cfg
     }
 
