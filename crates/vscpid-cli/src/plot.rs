@@ -20,6 +20,10 @@ pub struct Trace {
     pub position_m: Vec<f64>,
     /// Applied control output `u` (controller units).
     pub control: Vec<f64>,
+    /// Actual spool position `xv` (m).
+    pub spool_m: Vec<f64>,
+    /// Chamber pressures `p1`, `p2` (Pa), empty for a plant without them.
+    pub pressures_pa: Vec<[f64; 2]>,
     /// The run diverged or faulted: its signals do not set the axis range and are clipped to it,
     /// so one runaway run cannot flatten the others into a line.
     pub failed: bool,
@@ -320,6 +324,193 @@ pub fn control(title: &str, traces: &[Trace], unit: &str) -> Result<String> {
     )
 }
 
+/// The valve's limits drawn in [`valve`]: the spool stroke, and the pressure floor and supply.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValveLimits {
+    /// Spool stroke `±xv_max` (m), `None` without a stroke limit.
+    pub spool_stroke_m: Option<f64>,
+    /// Lowest chamber pressure the model allows (Pa), `None` without a floor.
+    pub pressure_floor_pa: Option<f64>,
+    /// Supply pressure (Pa).
+    pub supply_pressure_pa: f64,
+}
+
+/// A horizontal dashed line at `y` across `[t0, t1]`.
+fn dashed(t0: f64, t1: f64, y: f64, color: RGBColor) -> Vec<PathElement<(f64, f64)>> {
+    let n = 60;
+    (0..n)
+        .filter(|k| k % 2 == 0)
+        .map(|k| {
+            let a = t0 + (t1 - t0) * k as f64 / n as f64;
+            let b = t0 + (t1 - t0) * (k + 1) as f64 / n as f64;
+            PathElement::new(vec![(a, y), (b, y)], color.stroke_width(1))
+        })
+        .collect()
+}
+
+/// The valve of each run, one row per run: the spool position with its stroke limits (left),
+/// and, for a plant with chamber pressures, `p1` and `p2` with the pressure floor and the
+/// supply (right). One panel per run, so a chattering law hides no other.
+pub fn valve(title: &str, traces: &[Trace], limits: ValveLimits) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let n = traces.len().max(1);
+        let root = SVGBackend::with_string(&mut svg, (PANEL_W, PANEL_H * n as u32 + 40))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 20).into_font())
+            .map_err(err)?;
+        let (t0, t1) = time_range(traces);
+        let rows = root.split_evenly((n, 1));
+        let grey = RGBColor(90, 90, 90);
+        for (i, (trace, row)) in traces.iter().zip(rows.iter()).enumerate() {
+            let with_pressures = !trace.pressures_pa.is_empty();
+            let (left, right) = if with_pressures {
+                let (a, b) = row.split_horizontally(PANEL_W / 2);
+                (a, Some(b))
+            } else {
+                (row.clone(), None)
+            };
+            let color = COLORS[i % COLORS.len()];
+            let stroke_mm = limits.spool_stroke_m.map(|x| x * 1e3);
+            let (y0, y1) = range(
+                trace
+                    .spool_m
+                    .iter()
+                    .map(|v| v * 1e3)
+                    .chain(stroke_mm.into_iter().flat_map(|x| [x, -x]))
+                    .collect::<Vec<_>>()
+                    .iter(),
+            );
+            let (bounds, clipped) = axis((y0, y1));
+            let mut chart = ChartBuilder::on(&left)
+                .caption(
+                    noted(&format!("{}: spool", trace.label), clipped),
+                    ("sans-serif", 16),
+                )
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(t0..t1, bounds.0..bounds.1)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc("spool xv [mm]")
+                .draw()
+                .map_err(err)?;
+            if let Some(x) = stroke_mm {
+                chart
+                    .draw_series(dashed(t0, t1, x, grey))
+                    .map_err(err)?
+                    .label(format!(
+                        "stroke ±{} mm",
+                        vscpid_output::suggest::short_num(x)
+                    ))
+                    .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], grey));
+                chart.draw_series(dashed(t0, t1, -x, grey)).map_err(err)?;
+            }
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, &trace.spool_m, 1e3, bounds),
+                    color.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label(format!(
+                    "spool xv ({})",
+                    legend_label(&trace.label, trace.failed)
+                ))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+            let Some(right) = right else { continue };
+            let bar = 1e-5;
+            let p1: Vec<f64> = trace.pressures_pa.iter().map(|p| p[0]).collect();
+            let p2: Vec<f64> = trace.pressures_pa.iter().map(|p| p[1]).collect();
+            let marks: Vec<f64> = [Some(limits.supply_pressure_pa), limits.pressure_floor_pa]
+                .into_iter()
+                .flatten()
+                .collect();
+            let scaled: Vec<f64> = p1
+                .iter()
+                .chain(&p2)
+                .chain(&marks)
+                .map(|p| p * bar)
+                .collect();
+            let (bounds, clipped) = axis(range(scaled.iter()));
+            let mut chart = ChartBuilder::on(&right)
+                .caption(
+                    noted(&format!("{}: chamber pressures", trace.label), clipped),
+                    ("sans-serif", 16),
+                )
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(t0..t1, bounds.0..bounds.1)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc("pressure [bar]")
+                .draw()
+                .map_err(err)?;
+            let supply = limits.supply_pressure_pa * bar;
+            chart
+                .draw_series(dashed(t0, t1, supply, grey))
+                .map_err(err)?
+                .label(format!(
+                    "supply {} bar",
+                    vscpid_output::suggest::short_num(supply)
+                ))
+                .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], grey));
+            if let Some(floor) = limits.pressure_floor_pa {
+                let floor = floor * bar;
+                let red = RGBColor(214, 39, 40);
+                chart
+                    .draw_series(dashed(t0, t1, floor, red))
+                    .map_err(err)?
+                    .label(format!(
+                        "floor {} bar",
+                        vscpid_output::suggest::short_num(floor)
+                    ))
+                    .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], red));
+            }
+            let light = color.mix(0.55);
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, &p1, bar, bounds),
+                    color.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("p1 (cap side)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            chart
+                .draw_series(LineSeries::new(
+                    finite_points(&trace.time_s, &p2, bar, bounds),
+                    light.stroke_width(1),
+                ))
+                .map_err(err)?
+                .label("p2 (rod side)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], light));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
 /// Colours of the claim map's verdicts: holds, partly, does not hold, failed.
 pub const VERDICT_COLORS: [RGBColor; 4] = [
     RGBColor(44, 160, 44),
@@ -500,6 +691,7 @@ mod tests {
             position_m,
             control,
             failed: false,
+            ..Trace::default()
         }
     }
 

@@ -20,6 +20,8 @@
 //!   opened, and the errors name the file without quoting it.
 //! * [`escape`]: the user's names in the Markdown and HTML files shown as text, never as
 //!   markup.
+//! * [`suggest`]: "did you mean" by edit distance for every name lookup, and numbers in
+//!   messages with sensible precision.
 //!
 //! ```
 //! use vscpid_output::{begin, write_bytes, Inputs, Manifest};
@@ -44,6 +46,7 @@ pub mod escape;
 pub mod folder;
 pub mod input;
 mod ledger;
+pub mod suggest;
 
 pub use atomic::{
     check_output_path, durable, node_kind, prepare_output_dir, remove_stale_temporaries,

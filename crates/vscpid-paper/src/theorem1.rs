@@ -22,6 +22,7 @@
 //! assert!(t.to_text().contains("Theorem 1 for these gains"));
 //! ```
 
+use vscpid_output::suggest::short_num;
 use vscpid_plant::{PaperModel, PaperParams};
 use vscpid_sim::disturbance::{Disturbance, LoadContext};
 use vscpid_sim::scenario::ControllerSpec;
@@ -97,6 +98,61 @@ impl Theorem1 {
                 "VIOLATED (see the rows marked NO)"
             }
         )
+    }
+}
+
+impl Theorem1 {
+    /// What the conditions assume of the input, and where that fails: the switching gain `h`
+    /// against the output the valve can deliver (`±spool_max_m` of spool), and, given the
+    /// metrics of a run with these gains, the fractions of that run with the spool command at
+    /// or beyond the stroke and with `u` at the controller's limits.
+    pub fn saturation_caveat(&self, run: Option<&vscpid_sim::Metrics>) -> String {
+        let unit_m = self.inputs.spool_m_per_unit;
+        let unit = if unit_m == 1.0 { "m" } else { "mm" };
+        let reachable = self.inputs.envelope.spool_max_m / unit_m;
+        let h = self.inputs.gains.h;
+        let mut text = format!(
+            "The conditions assume an unsaturated input: the valve delivers the commanded \
+             spool displacement, at most {} {unit} of spool here.",
+            short_num(reachable)
+        );
+        if h > reachable {
+            text += &format!(
+                " h = {} is {}× that reachable output: the switching term alone drives the \
+                 spool to its stop.",
+                short_num(h),
+                short_num(h / reachable)
+            );
+        }
+        let Some(m) = run else {
+            return text;
+        };
+        let pct = |f: f64| format!("{:.1} %", 100.0 * f);
+        let command = m.spool_command_at_stop_fraction.unwrap_or(0.0);
+        let limit = m.control_at_limit_fraction;
+        let saturated = command > 0.0 || limit > 0.0;
+        if saturated {
+            text += &format!(" The run of {} saturates:", self.controller);
+            if command > 0.0 {
+                text += &format!(
+                    " its spool command is at or beyond the stroke for {} of the samples (the \
+                     spool at its stop for {});",
+                    pct(command),
+                    pct(m.spool_at_stop_fraction.unwrap_or(0.0))
+                );
+            }
+            if limit > 0.0 {
+                text += &format!(" u is at the controller's limits for {};", pct(limit));
+            }
+            text.pop();
+            text += ". The verdict above does not cover this run.";
+        } else {
+            text += &format!(
+                " The run of {} stays unsaturated: the conditions apply to it.",
+                self.controller
+            );
+        }
+        text
     }
 }
 
@@ -198,4 +254,75 @@ pub fn theorem1(scenario: &Scenario) -> Result<Theorem1, PaperError> {
         load_max: (fl_max, fl_rate_max),
         report,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vscpid_sim::run_scenario;
+
+    fn example() -> Scenario {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples/twochamber-dynamic.toml");
+        Scenario::from_toml_file(&path).unwrap()
+    }
+
+    #[test]
+    fn the_caveat_flags_a_run_that_saturates_the_valve() {
+        let s = example();
+        let t = theorem1(&s).unwrap();
+        let text = t.saturation_caveat(None);
+        // 2 mm of stroke in mm of spool: the paper's h = 2 is at, not above, the stroke.
+        assert_eq!(t.inputs.envelope.spool_max_m, 2e-3);
+        assert!(text.contains("at most 2 mm of spool"), "{text}");
+        assert!(!text.contains("reachable output:"), "{text}");
+        let run = run_scenario(&s, 2, &mut []).unwrap();
+        let text = t.saturation_caveat(Some(&run.metrics));
+        // docs/robustness.md: VSCPID's command at the stroke 88.5 %, the spool at its stop 17.3 %.
+        assert!(
+            text.contains(
+                "The run of VSCPID saturates: its spool command is at or beyond the stroke for \
+                 88.5 % of the samples (the spool at its stop for 17.3 %). The verdict above \
+                 does not cover this run."
+            ),
+            "{text}"
+        );
+        // h = 10 mm against ±2 mm: 5 times the reachable output.
+        let mut big = s.clone();
+        for c in &mut big.controllers {
+            if let ControllerSpec::Vscpid(v) = c {
+                v.h = 10.0;
+            }
+        }
+        let text = theorem1(&big).unwrap().saturation_caveat(None);
+        assert!(
+            text.contains("h = 10 is 5× that reachable output"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn an_unsaturated_run_is_said_to_be_covered() {
+        let s = example();
+        let t = theorem1(&s).unwrap();
+        let quiet = vscpid_sim::Metrics {
+            spool_command_at_stop_fraction: Some(0.0),
+            spool_at_stop_fraction: Some(0.0),
+            ..Default::default()
+        };
+        let text = t.saturation_caveat(Some(&quiet));
+        assert!(text.ends_with("The run of VSCPID stays unsaturated: the conditions apply to it."));
+        let limited = vscpid_sim::Metrics {
+            control_at_limit_fraction: 0.25,
+            ..quiet
+        };
+        let text = t.saturation_caveat(Some(&limited));
+        assert!(
+            text.ends_with(
+                "The run of VSCPID saturates: u is at the controller's limits for 25.0 %. The \
+                 verdict above does not cover this run."
+            ),
+            "{text}"
+        );
+    }
 }

@@ -123,6 +123,10 @@ impl Observer for TraceObserver {
         t.reference_m.push(s.reference.position_m);
         t.position_m.push(s.plant.position_m);
         t.control.push(s.control.u);
+        t.spool_m.push(s.plant.spool_position_m);
+        if let Some(p) = s.pressures() {
+            t.pressures_pa.push(p);
+        }
     }
 }
 
@@ -400,6 +404,39 @@ pub fn standard_figures(
             plot::control(&format!("{title}: control output u"), traces, unit)?,
         )?,
     ])
+}
+
+/// The valve figure of `runs` (`plot::valve`): the spool against the stroke limit and, for
+/// the two-chamber model, the chamber pressures against the floor and the supply.
+pub fn valve_figure(
+    dir: &Path,
+    file: &str,
+    scenario: &Scenario,
+    traces: &[Trace],
+) -> Result<Block> {
+    use vscpid_sim::scenario::PlantModelKind;
+    let limits = match scenario.plant.model {
+        PlantModelKind::Twochamber => {
+            let p = &scenario.plant.twochamber;
+            plot::ValveLimits {
+                spool_stroke_m: p.spool_saturation.then_some(p.spool_stroke_m),
+                pressure_floor_pa: p.pressure_floor.then_some(p.pressure_floor_pa),
+                supply_pressure_pa: p.supply_pressure_pa,
+            }
+        }
+        PlantModelKind::Paper => plot::ValveLimits {
+            spool_stroke_m: None,
+            pressure_floor_pa: None,
+            supply_pressure_pa: scenario.plant.paper.supply_pressure_pa,
+        },
+    };
+    let caption = format!(
+        "{}: spool position against its stroke limit; chamber pressures against the floor and \
+         the supply",
+        scenario.name
+    );
+    let svg = plot::valve(&format!("{}: valve", scenario.name), traces, limits)?;
+    figure(dir, file, &caption, svg)
 }
 
 /// The unit of `u` as written in plots.

@@ -20,7 +20,8 @@ pub const LONG_ABOUT: &str =
 and write into --out:
   {scenario}_{controller}.csv   one row per controller sample (the simulator's CSV columns)
   metrics.csv                   one row per controller: every metric, SI units
-  {scenario}_trajectories.svg, {scenario}_errors.svg, {scenario}_control.svg
+  {scenario}_trajectories.svg, {scenario}_errors.svg, {scenario}_control.svg,
+  {scenario}_valve.svg (spool against its stroke, chamber pressures against floor and supply)
   report.md, report.html        metric table, figures and the Theorem 1 check (for VSCPID)\n
 Every file is written under a temporary name and renamed when complete; .vscpid-manifest.toml \
 lists the files and says whether the run completed (a rerun replaces the previous results as a \
@@ -113,7 +114,14 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
     }
     report.push(Block::Heading(2, "Theorem 1".into()));
     match theorem1(&scenario) {
-        Ok(t) => report.push(Block::Pre(t.to_text())),
+        Ok(t) => {
+            report.push(Block::Pre(t.to_text()));
+            let run = runs
+                .iter()
+                .find(|r| r.controller == t.controller)
+                .and_then(|r| r.summary.as_ref());
+            report.push(Block::Para(t.saturation_caveat(run.map(|s| &s.metrics))));
+        }
         Err(e) => report.push(Block::Para(format!("Not evaluated: {e}"))),
     }
     report.push(Block::Heading(2, "Figures".into()));
@@ -127,6 +135,12 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         &scenario.name,
         &runs.iter().map(|r| r.trace.clone()).collect::<Vec<_>>(),
         unit,
+    )?);
+    report.push(common::valve_figure(
+        &out,
+        &format!("{stem}_valve.svg"),
+        &scenario,
+        &runs.iter().map(|r| r.trace.clone()).collect::<Vec<_>>(),
     )?);
     report.push(Block::Heading(2, "Scenario".into()));
     report.push(Block::Pre(scenario.to_toml_string()));

@@ -388,6 +388,7 @@ fn trace(s: &Scenario, index: usize, label: &str) -> Result<Trace> {
             .map(|x| x.spool_command_m * 1e3)
             .collect(),
         failed: r.outcome != vscpid_sim::outcome::RunOutcome::Completed,
+        ..Trace::default()
     })
 }
 
