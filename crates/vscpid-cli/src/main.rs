@@ -78,7 +78,10 @@ enum Command {
 
 fn main() -> ExitCode {
     stdout::install_panic_hook();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => with_flag_suggestion(e).exit(),
+    };
     vscpid_output::set_durable(cli.fsync);
     let ctx = commands::Context { quiet: cli.quiet };
     // A `VSCPID_SIMD` the batches cannot use is refused before any work (the library alone
@@ -120,6 +123,43 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// An unknown `--flag` with a near miss among the long flags of its command and the global
+/// ones, by edit distance (clap's own similarity measure misses transpositions such as
+/// `--otu`): the error with that suggestion.
+fn with_flag_suggestion(mut e: clap::Error) -> clap::Error {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    use clap::CommandFactory;
+    if e.kind() != ErrorKind::UnknownArgument || e.get(ContextKind::SuggestedArg).is_some() {
+        return e;
+    }
+    let Some(ContextValue::String(arg)) = e.get(ContextKind::InvalidArg) else {
+        return e;
+    };
+    let Some(flag) = arg.strip_prefix("--") else {
+        return e;
+    };
+    let flag = flag.split('=').next().unwrap_or(flag).to_string();
+    let root = Cli::command();
+    let sub = std::env::args()
+        .skip(1)
+        .find_map(|a| root.find_subcommand(&a).cloned());
+    let longs: Vec<String> = sub
+        .iter()
+        .flat_map(|c| c.get_arguments())
+        .chain(root.get_arguments())
+        .filter_map(|a| a.get_long().map(str::to_string))
+        .collect();
+    if let Some(near) =
+        vscpid_output::suggest::did_you_mean(&flag, longs.iter().map(String::as_str))
+    {
+        e.insert(
+            ContextKind::SuggestedArg,
+            ContextValue::String(format!("--{near}")),
+        );
+    }
+    e
 }
 
 #[cfg(test)]

@@ -538,3 +538,79 @@ fn duplicate_names_devices_and_empty_files_are_errors() {
     assert_error(&out, &["missing key `duration_s`"]);
     assert!(!o.exists());
 }
+
+/// A misspelt key, flag, metric or built-in name gets the near name, not the whole list.
+#[test]
+fn misspelt_names_get_a_suggestion() {
+    let t = tempfile::tempdir().unwrap();
+    let out_dir = t.path().join("out");
+    let out_arg = out_dir.to_str().unwrap();
+    let file = t.path().join("typo.toml");
+    fs::write(
+        &file,
+        "name = \"typo\"\nduration_s = 0.1\n[plant]\nmodel = \"twochamber\"\n\
+         [plant.twochamber]\nsuply_pressure_pa = 1e7\n",
+    )
+    .unwrap();
+    let key = vscpid(
+        &["run", file.to_str().unwrap(), "-q", "--out", out_arg],
+        120,
+    );
+    assert_error(
+        &key,
+        &[
+            "plant.twochamber.suply_pressure_pa (line 6, column 1): unknown field \
+           `suply_pressure_pa`; did you mean `supply_pressure_pa`?",
+        ],
+    );
+    assert!(!key.stderr.contains("tank_pressure_pa"), "{}", key.stderr);
+    let flag = vscpid(&["run", "paper-static", "--otu", out_arg], 60);
+    assert_eq!(flag.code, Some(2), "{flag:?}");
+    assert!(
+        flag.stderr.contains("a similar argument exists: '--out'"),
+        "{}",
+        flag.stderr
+    );
+    let metric = vscpid(
+        &[
+            "tune",
+            "paper-static",
+            "--tune",
+            "kp",
+            "--metric",
+            "rmes",
+            "--out",
+            out_arg,
+        ],
+        120,
+    );
+    assert_error(&metric, &["--metric", "did you mean \"rmse\"?"]);
+    let builtin = vscpid(&["run", "paper-statc", "-q", "--out", out_arg], 60);
+    assert_error(
+        &builtin,
+        &[
+            "invalid scenario file paper-statc: no such file, nor a built-in; did you mean the \
+           built-in paper-static?",
+        ],
+    );
+    let study = vscpid(
+        &[
+            "montecarlo",
+            "robustnes",
+            "-q",
+            "--runs",
+            "1",
+            "--out",
+            out_arg,
+        ],
+        60,
+    );
+    assert_error(
+        &study,
+        &[
+            "invalid study file robustnes: no such file, nor a built-in study; did you mean the \
+           built-in robustness?",
+        ],
+    );
+    assert!(!out_dir.exists(), "nothing written for a misspelt name");
+}

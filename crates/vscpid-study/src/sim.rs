@@ -85,25 +85,19 @@ impl MetricKind {
     /// The default metrics of a study.
     pub const DEFAULT: [MetricKind; 3] = [MetricKind::Rmse, MetricKind::MaxAbs, MetricKind::Iae];
 
-    /// Parses a metric name; the error lists the known names.
+    /// Parses a metric name; the error suggests a near name, or lists the known ones.
     pub fn parse(name: &str, field: &str) -> Result<Self, StudyError> {
+        let names = Self::ALL.iter().map(|(_, n)| *n);
         Self::ALL
             .iter()
             .find(|(_, n)| *n == name)
             .map(|(k, _)| *k)
             .ok_or_else(|| {
-                StudyError::invalid(
-                    field,
-                    format!("{name:?}"),
-                    format!(
-                        "one of {}",
-                        Self::ALL
-                            .iter()
-                            .map(|(_, n)| *n)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
+                let allowed = match vscpid_output::suggest::did_you_mean(name, names.clone()) {
+                    Some(near) => format!("a metric name; did you mean {near:?}?"),
+                    None => format!("one of {}", names.collect::<Vec<_>>().join(", ")),
+                };
+                StudyError::invalid(field, format!("{name:?}"), allowed)
             })
     }
 

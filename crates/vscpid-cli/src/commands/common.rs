@@ -10,6 +10,7 @@ use vscpid_sim::{
     CsvWriter, MetricNeeds, Observer, PreparedScenario, RunSummary, SampleRecord, Scenario,
 };
 
+use vscpid_output::suggest::did_you_mean;
 use vscpid_output::{self as output, AtomicFile};
 
 use crate::plot::{self, Trace};
@@ -24,11 +25,21 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
             }
         }
         return Scenario::from_toml_file(path).with_context(|| {
-            format!(
-                "invalid scenario file {}: no such file, nor a built-in (known: {})",
-                path.display(),
-                vscpid_sim::builtin_names().join(", ")
-            )
+            let near = path
+                .to_str()
+                .and_then(|name| did_you_mean(name, vscpid_sim::builtin_names().iter().copied()));
+            match near {
+                Some(near) => format!(
+                    "invalid scenario file {}: no such file, nor a built-in; did you mean the \
+                     built-in {near}?",
+                    path.display()
+                ),
+                None => format!(
+                    "invalid scenario file {}: no such file, nor a built-in (known: {})",
+                    path.display(),
+                    vscpid_sim::builtin_names().join(", ")
+                ),
+            }
         });
     }
     Scenario::from_toml_file(path).with_context(|| {

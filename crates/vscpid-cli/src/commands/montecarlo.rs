@@ -64,6 +64,18 @@ pub fn load_study(path: &Path) -> Result<StudyScenario> {
             None,
         )?);
     }
+    if !path.exists() {
+        let near = path
+            .to_str()
+            .and_then(|name| vscpid_output::suggest::did_you_mean(name, ["robustness"]));
+        if let Some(near) = near {
+            anyhow::bail!(
+                "invalid study file {}: no such file, nor a built-in study; did you mean the \
+                 built-in {near}?",
+                path.display()
+            );
+        }
+    }
     let text =
         vscpid_output::input::read_text(path, vscpid_output::input::Limit::TEXT, "scenario file")?;
     Ok(parse_study_scenario(

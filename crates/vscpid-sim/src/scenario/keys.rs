@@ -79,7 +79,7 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// [`ScenarioError::Syntax`] when it is not TOML, otherwise a [`ScenarioError::Key`] naming
 /// the key path and its line.
 pub(crate) fn locate(text: &str, e: &toml::de::Error) -> ScenarioError {
-    let message = e.message().trim().replace('\n', " ");
+    let message = with_suggestion(&e.message().trim().replace('\n', " "));
     let doc = match toml_edit::ImDocument::parse(text) {
         Ok(doc) => doc,
         Err(_) => return syntax(text, e, message),
@@ -106,6 +106,38 @@ pub(crate) fn locate(text: &str, e: &toml::de::Error) -> ScenarioError {
         line,
         column,
         message,
+    }
+}
+
+/// A deserialiser's "unknown field `x`, expected one of `a`, `b`, …" (or variant) as "unknown
+/// field `x`; did you mean `a`?" when one of the names is a near miss
+/// ([`vscpid_output::suggest::did_you_mean`]); unchanged otherwise, so the list stays when
+/// nothing is near.
+pub(crate) fn with_suggestion(message: &str) -> String {
+    let Some((head, rest)) = ["unknown field `", "unknown variant `"]
+        .iter()
+        .find_map(|p| message.strip_prefix(p).map(|rest| (*p, rest)))
+    else {
+        return message.to_string();
+    };
+    let Some((name, tail)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let Some(list) = tail
+        .strip_prefix(", expected one of ")
+        .or_else(|| tail.strip_prefix(", expected "))
+    else {
+        return message.to_string();
+    };
+    let candidates: Vec<&str> = list
+        .split(", ")
+        .flat_map(|part| part.split(" or "))
+        .map(|c| c.trim().trim_matches('`'))
+        .filter(|c| !c.is_empty())
+        .collect();
+    match vscpid_output::suggest::did_you_mean(name, candidates.iter().copied()) {
+        Some(near) => format!("{head}{name}`; did you mean `{near}`?"),
+        None => message.to_string(),
     }
 }
 
@@ -326,6 +358,28 @@ fn span_in_item(item: &Item, path: &[Segment]) -> Option<Range<usize>> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_near_miss_is_suggested_instead_of_the_list() {
+        let list = "unknown field `suply_pressure_pa`, expected one of `supply_pressure_pa`, \
+                    `tank_pressure_pa`, `cap_area_m2`";
+        assert_eq!(
+            with_suggestion(list),
+            "unknown field `suply_pressure_pa`; did you mean `supply_pressure_pa`?"
+        );
+        let two = "unknown variant `sgnn`, expected `sign` or `sat`";
+        assert_eq!(
+            with_suggestion(two),
+            "unknown variant `sgnn`; did you mean `sign`?"
+        );
+        // Nothing near: the list stays.
+        let far = "unknown field `zzz_qqq_www`, expected one of `supply_pressure_pa`, `mass_kg`";
+        assert_eq!(with_suggestion(far), far);
+        assert_eq!(
+            with_suggestion("invalid type: string"),
+            "invalid type: string"
+        );
+    }
+
     use crate::{Scenario, ScenarioError};
 
     /// The paper's dynamic scenario with `old` replaced by `new` (the `nth` occurrence, from 0).
