@@ -613,4 +613,19 @@ fn misspelt_names_get_a_suggestion() {
         ],
     );
     assert!(!out_dir.exists(), "nothing written for a misspelt name");
+    // A value in the wrong unit: a warning naming the likely slip, before anything else.
+    fs::write(
+        &file,
+        "name = \"slip\"\nduration_s = 0.01\n[plant]\nmodel = \"twochamber\"\n\
+         [plant.twochamber]\nsupply_pressure_pa = 200.0\n",
+    )
+    .unwrap();
+    let slip = vscpid(&["stability", file.to_str().unwrap()], 60);
+    assert!(
+        slip.stderr.starts_with(
+            "warning: plant.twochamber.supply_pressure_pa = 200 Pa is far outside 1e5 to 1e8 \
+             Pa; 200 bar would be 2e7 Pa\n"
+        ),
+        "{slip:?}"
+    );
 }

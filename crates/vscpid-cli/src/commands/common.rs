@@ -16,8 +16,17 @@ use vscpid_output::{self as output, AtomicFile};
 use crate::plot::{self, Trace};
 use crate::report::{num, Block};
 
-/// Loads a scenario from a TOML file, or a built-in by name when no such file exists.
+/// Loads a scenario from a TOML file, or a built-in by name when no such file exists, and
+/// prints its plausibility warnings (`vscpid_sim::scenario::plausibility_warnings`) on stderr.
 pub fn load_scenario(path: &Path) -> Result<Scenario> {
+    let scenario = load_scenario_quietly(path)?;
+    for w in vscpid_sim::scenario::plausibility_warnings(&scenario) {
+        eprintln!("warning: {w}");
+    }
+    Ok(scenario)
+}
+
+fn load_scenario_quietly(path: &Path) -> Result<Scenario> {
     if !path.exists() {
         if let Some(name) = path.to_str() {
             if vscpid_sim::builtin_names().contains(&name) {

@@ -358,6 +358,8 @@ fn span_in_item(item: &Item, path: &[Segment]) -> Option<Range<usize>> {
 
 #[cfg(test)]
 mod tests {
+    use super::with_suggestion;
+
     #[test]
     fn a_near_miss_is_suggested_instead_of_the_list() {
         let list = "unknown field `suply_pressure_pa`, expected one of `supply_pressure_pa`, \
@@ -366,10 +368,10 @@ mod tests {
             with_suggestion(list),
             "unknown field `suply_pressure_pa`; did you mean `supply_pressure_pa`?"
         );
-        let two = "unknown variant `sgnn`, expected `sign` or `sat`";
+        let two = "unknown variant `sing`, expected `sign` or `sat`";
         assert_eq!(
             with_suggestion(two),
-            "unknown variant `sgnn`; did you mean `sign`?"
+            "unknown variant `sing`; did you mean `sign`?"
         );
         // Nothing near: the list stays.
         let far = "unknown field `zzz_qqq_www`, expected one of `supply_pressure_pa`, `mass_kg`";

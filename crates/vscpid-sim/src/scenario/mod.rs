@@ -16,6 +16,7 @@ mod builtins;
 mod convergence;
 mod keys;
 mod load;
+mod plausibility;
 mod prepared;
 mod run;
 pub mod schema;
@@ -26,6 +27,7 @@ pub use build::{BoxedLaw, ScenarioLaw, ScenarioPlants};
 pub use builtins::{builtin, builtin_names};
 pub use convergence::convergence_study;
 pub use load::{toml_error_line, MAX_SCENARIO_FILE_BYTES, REQUIRED_FILE_KEYS};
+pub use plausibility::plausibility_warnings;
 pub use prepared::{PreparedScenario, ScenarioSimulation};
 pub use run::{run_all, run_scenario, run_scenario_with_metrics};
 pub use schema::{
