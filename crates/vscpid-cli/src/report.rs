@@ -176,7 +176,8 @@ impl Report {
 }
 
 const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;\
-color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}\
+color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0;font-size:0.9em;\
+display:block;max-width:100%;overflow-x:auto}\
 th,td{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}th{background:#eee}\
 td:first-child,th:first-child{text-align:left}pre{background:#f6f6f6;padding:0.8em;\
 overflow-x:auto;font-size:0.85em}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}\

@@ -305,6 +305,12 @@ fn mm(v: f64) -> String {
     num(v * 1e3)
 }
 
+/// A fraction as a percentage with one decimal, "–" where undefined.
+fn percent(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("–".into(), |x| format!("{:.1}", 100.0 * x))
+}
+
 fn opt_s(v: Option<f64>, none: &str) -> String {
     v.map_or(none.to_string(), num)
 }
@@ -331,6 +337,9 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
         "max|e| retr [mm]",
         &format!("Σ|Δu| per s [{unit}/s]"),
         &format!("∫u² dt [{unit}²·s]"),
+        "spool command at stroke [%]",
+        "spool at stop [%]",
+        "u at limit [%]",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -341,7 +350,7 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
             let status = if outcome.is_failed() { "FAILED" } else { "ok" }.to_string();
             let Some(s) = summary else {
                 let mut row = vec![controller.to_string(), status];
-                row.extend(std::iter::repeat_n("–".to_string(), 14));
+                row.extend(std::iter::repeat_n("–".to_string(), 17));
                 return row;
             };
             let m = &s.metrics;
@@ -363,6 +372,9 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
                 mm(m.max_abs_error_retraction_m),
                 format!("{:.4e}", m.chattering_u_per_s),
                 format!("{:.4e}", m.effort_u2_s),
+                percent(m.spool_command_at_stop_fraction),
+                percent(m.spool_at_stop_fraction),
+                percent(Some(m.control_at_limit_fraction)),
             ]
         })
         .collect();
