@@ -330,7 +330,7 @@ fn a_missing_scenario_names_the_builtins_and_a_study_file_names_montecarlo() {
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("paper-dynamc") && err.contains("paper-static, paper-dynamic"),
+        err.contains("paper-dynamc") && err.contains("did you mean the built-in paper-dynamic?"),
         "{err}"
     );
     // A study file is a scenario plus `[montecarlo]`: `run` refuses it and says who reads it.

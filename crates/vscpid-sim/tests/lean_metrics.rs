@@ -122,6 +122,24 @@ fn check(lean: &Metrics, full: &Metrics, needs: MetricNeeds, what: &str) {
         full.reversal_roughness_m_per_s,
         "roughness",
     );
+    opt(
+        needs.saturation,
+        lean.spool_at_stop_fraction,
+        full.spool_at_stop_fraction,
+        "spool_at_stop",
+    );
+    opt(
+        needs.saturation,
+        lean.spool_command_at_stop_fraction,
+        full.spool_command_at_stop_fraction,
+        "spool_command_at_stop",
+    );
+    plain(
+        needs.saturation,
+        lean.control_at_limit_fraction,
+        full.control_at_limit_fraction,
+        "control_at_limit",
+    );
 }
 
 /// `ALL`, `CORE` and each single optional group.
@@ -177,6 +195,13 @@ fn modes() -> Vec<(&'static str, MetricNeeds)> {
             "reversal_roughness",
             MetricNeeds {
                 reversal_roughness: true,
+                ..c
+            },
+        ),
+        (
+            "saturation",
+            MetricNeeds {
+                saturation: true,
                 ..c
             },
         ),
