@@ -52,11 +52,18 @@ pub enum MetricKind {
     Chattering,
     /// `effort`: ∫|u| dt (controller units·s).
     Effort,
+    /// `spool_at_stop`: fraction of the run with the spool at its stroke limit (-).
+    SpoolAtStop,
+    /// `spool_command_at_stop`: fraction of the run with the spool command at or beyond the
+    /// stroke limit (-).
+    SpoolCommandAtStop,
+    /// `control_at_limit`: fraction of the run with `u` at the controller's output limits (-).
+    ControlAtLimit,
 }
 
 impl MetricKind {
     /// Every metric with its name.
-    pub const ALL: [(MetricKind, &'static str); 13] = [
+    pub const ALL: [(MetricKind, &'static str); 16] = [
         (MetricKind::Rmse, "rmse"),
         (MetricKind::MaxAbs, "max_abs"),
         (MetricKind::Iae, "iae"),
@@ -70,30 +77,27 @@ impl MetricKind {
         (MetricKind::ReversalRoughness, "reversal_roughness"),
         (MetricKind::Chattering, "chattering"),
         (MetricKind::Effort, "effort"),
+        (MetricKind::SpoolAtStop, "spool_at_stop"),
+        (MetricKind::SpoolCommandAtStop, "spool_command_at_stop"),
+        (MetricKind::ControlAtLimit, "control_at_limit"),
     ];
 
     /// The default metrics of a study.
     pub const DEFAULT: [MetricKind; 3] = [MetricKind::Rmse, MetricKind::MaxAbs, MetricKind::Iae];
 
-    /// Parses a metric name; the error lists the known names.
+    /// Parses a metric name; the error suggests a near name, or lists the known ones.
     pub fn parse(name: &str, field: &str) -> Result<Self, StudyError> {
+        let names = Self::ALL.iter().map(|(_, n)| *n);
         Self::ALL
             .iter()
             .find(|(_, n)| *n == name)
             .map(|(k, _)| *k)
             .ok_or_else(|| {
-                StudyError::invalid(
-                    field,
-                    format!("{name:?}"),
-                    format!(
-                        "one of {}",
-                        Self::ALL
-                            .iter()
-                            .map(|(_, n)| *n)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
+                let allowed = match vscpid_output::suggest::did_you_mean(name, names.clone()) {
+                    Some(near) => format!("a metric name; did you mean {near:?}?"),
+                    None => format!("one of {}", names.collect::<Vec<_>>().join(", ")),
+                };
+                StudyError::invalid(field, format!("{name:?}"), allowed)
             })
     }
 
@@ -140,6 +144,12 @@ impl MetricKind {
                 control: true,
                 ..core
             },
+            MetricKind::SpoolAtStop
+            | MetricKind::SpoolCommandAtStop
+            | MetricKind::ControlAtLimit => MetricNeeds {
+                saturation: true,
+                ..core
+            },
         }
     }
 
@@ -183,6 +193,18 @@ impl MetricKind {
                     )
                 })
             }
+            MetricKind::SpoolAtStop | MetricKind::SpoolCommandAtStop => {
+                let valve = &s.plant.twochamber;
+                (s.plant.model != PlantModelKind::Twochamber || !valve.spool_saturation).then(
+                    || {
+                        format!(
+                            "metric {} is undefined without a spool stroke limit: it needs \
+                             [plant] model = \"twochamber\" with spool_saturation = true",
+                            self.name()
+                        )
+                    },
+                )
+            }
             _ => None,
         }
     }
@@ -213,6 +235,15 @@ impl MetricKind {
             },
             MetricKind::Chattering => m.chattering_u_per_s,
             MetricKind::Effort => m.effort_abs_u_s,
+            MetricKind::SpoolAtStop => match m.spool_at_stop_fraction {
+                Some(v) => v,
+                None => return undefined("spool_at_stop"),
+            },
+            MetricKind::SpoolCommandAtStop => match m.spool_command_at_stop_fraction {
+                Some(v) => v,
+                None => return undefined("spool_command_at_stop"),
+            },
+            MetricKind::ControlAtLimit => m.control_at_limit_fraction,
         })
     }
 }

@@ -10,13 +10,23 @@ use vscpid_sim::{
     CsvWriter, MetricNeeds, Observer, PreparedScenario, RunSummary, SampleRecord, Scenario,
 };
 
+use vscpid_output::suggest::did_you_mean;
 use vscpid_output::{self as output, AtomicFile};
 
 use crate::plot::{self, Trace};
 use crate::report::{num, Block};
 
-/// Loads a scenario from a TOML file, or a built-in by name when no such file exists.
+/// Loads a scenario from a TOML file, or a built-in by name when no such file exists, and
+/// prints its plausibility warnings (`vscpid_sim::scenario::plausibility_warnings`) on stderr.
 pub fn load_scenario(path: &Path) -> Result<Scenario> {
+    let scenario = load_scenario_quietly(path)?;
+    for w in vscpid_sim::scenario::plausibility_warnings(&scenario) {
+        eprintln!("warning: {w}");
+    }
+    Ok(scenario)
+}
+
+fn load_scenario_quietly(path: &Path) -> Result<Scenario> {
     if !path.exists() {
         if let Some(name) = path.to_str() {
             if vscpid_sim::builtin_names().contains(&name) {
@@ -24,11 +34,21 @@ pub fn load_scenario(path: &Path) -> Result<Scenario> {
             }
         }
         return Scenario::from_toml_file(path).with_context(|| {
-            format!(
-                "invalid scenario file {}: no such file, nor a built-in (known: {})",
-                path.display(),
-                vscpid_sim::builtin_names().join(", ")
-            )
+            let near = path
+                .to_str()
+                .and_then(|name| did_you_mean(name, vscpid_sim::builtin_names().iter().copied()));
+            match near {
+                Some(near) => format!(
+                    "invalid scenario file {}: no such file, nor a built-in; did you mean the \
+                     built-in {near}?",
+                    path.display()
+                ),
+                None => format!(
+                    "invalid scenario file {}: no such file, nor a built-in (known: {})",
+                    path.display(),
+                    vscpid_sim::builtin_names().join(", ")
+                ),
+            }
         });
     }
     Scenario::from_toml_file(path).with_context(|| {
@@ -123,6 +143,10 @@ impl Observer for TraceObserver {
         t.reference_m.push(s.reference.position_m);
         t.position_m.push(s.plant.position_m);
         t.control.push(s.control.u);
+        t.spool_m.push(s.plant.spool_position_m);
+        if let Some(p) = s.pressures() {
+            t.pressures_pa.push(p);
+        }
     }
 }
 
@@ -281,6 +305,12 @@ fn mm(v: f64) -> String {
     num(v * 1e3)
 }
 
+/// A fraction as a percentage with one decimal, "–" where undefined.
+fn percent(v: Option<f64>) -> String {
+    v.filter(|x| x.is_finite())
+        .map_or("–".into(), |x| format!("{:.1}", 100.0 * x))
+}
+
 fn opt_s(v: Option<f64>, none: &str) -> String {
     v.map_or(none.to_string(), num)
 }
@@ -307,6 +337,9 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
         "max|e| retr [mm]",
         &format!("Σ|Δu| per s [{unit}/s]"),
         &format!("∫u² dt [{unit}²·s]"),
+        "spool command at stroke [%]",
+        "spool at stop [%]",
+        "u at limit [%]",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -317,7 +350,7 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
             let status = if outcome.is_failed() { "FAILED" } else { "ok" }.to_string();
             let Some(s) = summary else {
                 let mut row = vec![controller.to_string(), status];
-                row.extend(std::iter::repeat_n("–".to_string(), 14));
+                row.extend(std::iter::repeat_n("–".to_string(), 17));
                 return row;
             };
             let m = &s.metrics;
@@ -339,6 +372,9 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
                 mm(m.max_abs_error_retraction_m),
                 format!("{:.4e}", m.chattering_u_per_s),
                 format!("{:.4e}", m.effort_u2_s),
+                percent(m.spool_command_at_stop_fraction),
+                percent(m.spool_at_stop_fraction),
+                percent(Some(m.control_at_limit_fraction)),
             ]
         })
         .collect();
@@ -400,6 +436,39 @@ pub fn standard_figures(
             plot::control(&format!("{title}: control output u"), traces, unit)?,
         )?,
     ])
+}
+
+/// The valve figure of `runs` (`plot::valve`): the spool against the stroke limit and, for
+/// the two-chamber model, the chamber pressures against the floor and the supply.
+pub fn valve_figure(
+    dir: &Path,
+    file: &str,
+    scenario: &Scenario,
+    traces: &[Trace],
+) -> Result<Block> {
+    use vscpid_sim::scenario::PlantModelKind;
+    let limits = match scenario.plant.model {
+        PlantModelKind::Twochamber => {
+            let p = &scenario.plant.twochamber;
+            plot::ValveLimits {
+                spool_stroke_m: p.spool_saturation.then_some(p.spool_stroke_m),
+                pressure_floor_pa: p.pressure_floor.then_some(p.pressure_floor_pa),
+                supply_pressure_pa: p.supply_pressure_pa,
+            }
+        }
+        PlantModelKind::Paper => plot::ValveLimits {
+            spool_stroke_m: None,
+            pressure_floor_pa: None,
+            supply_pressure_pa: scenario.plant.paper.supply_pressure_pa,
+        },
+    };
+    let caption = format!(
+        "{}: spool position against its stroke limit; chamber pressures against the floor and \
+         the supply",
+        scenario.name
+    );
+    let svg = plot::valve(&format!("{}: valve", scenario.name), traces, limits)?;
+    figure(dir, file, &caption, svg)
 }
 
 /// The unit of `u` as written in plots.
