@@ -70,8 +70,9 @@ pub use reference::{Reference, ReferenceSample};
 pub use run_config::{PlantPhase, RunConfig, RunStats};
 pub use runner::{drive, run};
 pub use scenario::{
-    builtin, builtin_names, convergence_study, run_all, run_scenario, run_scenario_with_metrics,
-    OutputUnit, PreparedScenario, RunSummary, Scenario, ScenarioLaw, ScenarioSimulation,
+    builtin, builtin_names, convergence_check, convergence_study, run_all, run_scenario,
+    run_scenario_with_metrics, OutputUnit, PreparedScenario, RunSummary, Scenario, ScenarioLaw,
+    ScenarioSimulation,
 };
 pub use sensing::Sensing;
 pub use simulation::{LoopOptions, Simulation};

@@ -10,6 +10,7 @@
 //! result is checked on fresh out-of-sample plants. Numerics only: nothing here prints or
 //! writes files.
 
+pub mod analysis;
 pub mod constraints;
 pub mod error;
 pub mod keys;
@@ -17,6 +18,7 @@ pub mod linear;
 pub mod plants;
 pub mod tune;
 
+pub use analysis::{analyze, Analysis, AnalysisOptions};
 pub use constraints::{Enforce, Limits};
 pub use error::TuneError;
 pub use plants::PlantSpread;

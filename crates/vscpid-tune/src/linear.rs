@@ -87,8 +87,9 @@ const POINTS: usize = 2000;
 fn linearise<P: Plant<N>, const N: usize>(
     plant: &P,
     direction: Direction,
+    position_m: f64,
 ) -> (DMatrix<f64>, DVector<f64>) {
-    let x0 = plant.rest_state(0.0, 0.0);
+    let x0 = plant.rest_state(position_m, 0.0);
     let f = |x: &[f64; N], u: f64| {
         let mut dx = [0.0; N];
         let input = PlantInput {
@@ -121,7 +122,7 @@ fn linearise<P: Plant<N>, const N: usize>(
 }
 
 /// `P(jω)` of a linearised plant.
-fn response(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> Complex<f64> {
+pub(crate) fn response(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> Complex<f64> {
     let n = a.nrows();
     let m = DMatrix::from_fn(n, n, |i, j| {
         let diag = if i == j {
@@ -149,7 +150,7 @@ fn switching_slope(kind: SwitchingKind, width: f64) -> Option<f64> {
 
 /// The controller's linear part `C(jω)` in metres of spool per metre of error, `None` for a
 /// law without one (SMC, VSPID with `sign`).
-fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> {
+pub(crate) fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> {
     let s = Complex::new(0.0, w);
     let zero = Complex::new(0.0, 0.0);
     let c = match spec {
@@ -183,24 +184,29 @@ fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> 
 }
 
 /// A scenario's plant linearised for both directions, with the loop's unit and delay.
-struct Linearised {
+pub(crate) struct Linearised {
     /// `(A, B)` for extension, retraction.
-    ab: [(DMatrix<f64>, DVector<f64>); 2],
-    unit: f64,
-    delay_s: f64,
-    sample_period_s: f64,
+    pub(crate) ab: [(DMatrix<f64>, DVector<f64>); 2],
+    pub(crate) unit: f64,
+    pub(crate) delay_s: f64,
+    pub(crate) sample_period_s: f64,
 }
 
 impl Linearised {
     fn of(scenario: &Scenario) -> Option<Self> {
+        Self::at(scenario, 0.0)
+    }
+
+    /// Linearised at rest at `position_m` (0: mid-stroke).
+    pub(crate) fn at(scenario: &Scenario, position_m: f64) -> Option<Self> {
         let mut s = scenario.clone();
         s.plant.twochamber.coulomb_friction_n = 0.0;
         s.plant.twochamber.static_friction_n = 0.0;
         s.disturbance.clear();
         let plants = s.build_plants().ok()?;
         let lin = |d: Direction| match &plants {
-            ScenarioPlants::TwoChamber(p) => Some(linearise(&p[0].plant, d)),
-            ScenarioPlants::Paper(p) => Some(linearise(&p[0].plant, d)),
+            ScenarioPlants::TwoChamber(p) => Some(linearise(&p[0].plant, d, position_m)),
+            ScenarioPlants::Paper(p) => Some(linearise(&p[0].plant, d, position_m)),
             _ => None,
         };
         let ts = 1.0 / s.sample.rate_hz;
@@ -230,7 +236,12 @@ impl PlantResponse {
     /// The response of `scenario`'s plant, with its sample period, `[sensing] delay_samples`
     /// and output unit; `None` for a plant model this module does not know.
     pub fn of(scenario: &Scenario) -> Option<Self> {
-        let lin = Linearised::of(scenario)?;
+        Self::at(scenario, 0.0)
+    }
+
+    /// The response of `scenario`'s plant linearised at rest at `position_m` (0: mid-stroke).
+    pub fn at(scenario: &Scenario, position_m: f64) -> Option<Self> {
+        let lin = Linearised::at(scenario, position_m)?;
         let (w0, w1) = (1e-2f64, PI / lin.sample_period_s);
         let w: Vec<f64> = (0..=POINTS)
             .map(|k| w0 * (w1 / w0).powf(k as f64 / POINTS as f64))
@@ -250,6 +261,38 @@ impl PlantResponse {
     /// The responses of many plants, in parallel.
     pub fn of_all(scenarios: &[Scenario]) -> Vec<Option<Self>> {
         scenarios.par_iter().map(Self::of).collect()
+    }
+
+    /// The frequencies (rad/s) of the response, log-spaced up to Nyquist.
+    pub fn frequencies_rad_s(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// The plant's `P(jω)` (metres of position per metre of spool command) in `direction` at
+    /// [`Self::frequencies_rad_s`].
+    pub fn plant_in(&self, direction: Direction) -> &[Complex<f64>] {
+        &self.p[usize::from(direction == Direction::Retraction)]
+    }
+
+    /// The open loop `L(jω) = C(jω)·P(jω)·e^{−jωT(d+½)}` of `spec` in `direction` at
+    /// [`Self::frequencies_rad_s`], `None` for a law without a linear part.
+    pub fn open_loop_in(
+        &self,
+        spec: &ControllerSpec,
+        direction: Direction,
+    ) -> Option<Vec<Complex<f64>>> {
+        let p = &self.p[usize::from(direction == Direction::Retraction)];
+        self.w
+            .iter()
+            .zip(p)
+            .map(|(&w, &pw)| {
+                Some(
+                    controller(spec, self.unit, w)?
+                        * pw
+                        * Complex::from_polar(1.0, -w * self.delay_s),
+                )
+            })
+            .collect()
     }
 
     /// The margins of the loop closed by `spec` in `direction`, `None` for a law without a

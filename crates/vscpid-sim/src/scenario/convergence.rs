@@ -62,3 +62,85 @@ pub fn convergence_study(
     }
     Ok(out)
 }
+
+/// How much one controller's run changes under a finer discretisation
+/// ([`convergence_check`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConvergenceDelta {
+    /// The largest `|y_fine(t) − y(t)|` over the common sample instants (m).
+    pub max_abs_position_m: f64,
+    /// `RMSE_fine − RMSE` of the tracking error (m).
+    pub rmse_change_m: f64,
+}
+
+/// The convergence check of one controller of a scenario ([`convergence_check`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConvergenceRow {
+    /// The controller's display name.
+    pub controller: String,
+    /// The RMSE of the tracking error at the scenario's own step and rate (m).
+    pub rmse_m: f64,
+    /// The integration step halved: twice the `substeps` in sampled mode, `rtol` and `atol`
+    /// divided by 32 in continuous mode (DOPRI5's error is fifth order in the step).
+    pub step_halved: ConvergenceDelta,
+    /// The control rate doubled (`substeps` unchanged, so the step halves too).
+    pub rate_doubled: ConvergenceDelta,
+}
+
+/// The user's check of a scenario's discretisation: reruns every controller with the
+/// integration step halved and with the control rate doubled, and reports how far the position
+/// and the tracking RMSE move. A change that is small against the tolerances of interest says
+/// that the scenario's step and rate resolve the result; the rate row also measures the
+/// sampled-data loop's own dependence on its rate (the controller changes with it).
+///
+/// # Errors
+/// The first run's error; a halved step past the scenario limits (`substeps <= 1000`,
+/// `rtol >= 1e-14`, `atol >= 1e-18`) or a doubled rate past `rate_hz <= 1e6` is the validation
+/// error naming that key.
+pub fn convergence_check(scenario: &Scenario) -> Result<Vec<ConvergenceRow>, SimError> {
+    let base = PreparedScenario::new(scenario)?;
+    let mut fine_step = scenario.clone();
+    match fine_step.sample.mode {
+        super::schema::SampleMode::Sampled => fine_step.sample.substeps *= 2,
+        super::schema::SampleMode::Continuous => {
+            fine_step.sample.rtol /= 32.0;
+            fine_step.sample.atol /= 32.0;
+        }
+    }
+    let fine_step = PreparedScenario::new(&fine_step)?;
+    let mut fast = scenario.clone();
+    fast.sample.rate_hz *= 2.0;
+    let fast = PreparedScenario::new(&fast)?;
+    let run = |p: &PreparedScenario, index: usize| -> Result<(Vec<f64>, f64), SimError> {
+        let mut rec = PositionRecorder(Vec::new());
+        let summary = p.run(index, MetricNeeds::CORE, &mut [&mut rec])?;
+        Ok((rec.0, summary.metrics.rmse_m))
+    };
+    let delta = |(y, r): &(Vec<f64>, f64), (yf, rf): &(Vec<f64>, f64), stride: usize| {
+        let mut worst: f64 = 0.0;
+        for (k, v) in y.iter().enumerate() {
+            if let Some(f) = yf.get(stride * k) {
+                // A NaN position (a diverged run) makes the change NaN, not 0.
+                let d = (v - f).abs();
+                worst = if d.is_nan() { f64::NAN } else { worst.max(d) };
+            }
+        }
+        ConvergenceDelta {
+            max_abs_position_m: worst,
+            rmse_change_m: rf - r,
+        }
+    };
+    (0..scenario.controllers.len())
+        .map(|c| {
+            let b = run(&base, c)?;
+            let s = run(&fine_step, c)?;
+            let f = run(&fast, c)?;
+            Ok(ConvergenceRow {
+                controller: scenario.controllers[c].name(),
+                rmse_m: b.1,
+                step_halved: delta(&b, &s, 1),
+                rate_doubled: delta(&b, &f, 2),
+            })
+        })
+        .collect()
+}

@@ -9,7 +9,8 @@
 //! * [`PreparedScenario`]: validated once, reference, plants and controllers built once, reused
 //!   by every run; [`ScenarioSimulation`] steps one of its controllers sample by sample;
 //! * [`run_scenario`], [`run_scenario_with_metrics`], [`run_all`]: one-call runs;
-//! * [`convergence_study`]: the sample-rate study of `docs/scenarios.md`.
+//! * [`convergence_study`]: the sample-rate study of `docs/scenarios.md`; [`convergence_check`]:
+//!   the user's check of a scenario's step and rate (`vscpid analyze`).
 
 mod build;
 mod builtins;
@@ -24,7 +25,7 @@ mod validate;
 
 pub use build::{BoxedLaw, ScenarioLaw, ScenarioPlants};
 pub use builtins::{builtin, builtin_names};
-pub use convergence::convergence_study;
+pub use convergence::{convergence_check, convergence_study, ConvergenceDelta, ConvergenceRow};
 pub use load::{toml_error_line, MAX_SCENARIO_FILE_BYTES, REQUIRED_FILE_KEYS};
 pub use prepared::{PreparedScenario, ScenarioSimulation};
 pub use run::{run_all, run_scenario, run_scenario_with_metrics};
