@@ -3,6 +3,7 @@
 //! Commands live one per module under `commands/`; this file only parses the command line and
 //! reports errors (on stderr, with a non-zero exit code).
 
+mod bode;
 mod commands;
 mod plot;
 mod progress;
@@ -71,6 +72,10 @@ enum Command {
     /// Write an excitation signal for identification and the plant's simulated response to it.
     #[command(long_about = commands::excite::LONG_ABOUT)]
     Excite(commands::excite::Args),
+    /// Linear analysis: hydraulic frequency across the stroke, valve gains, Bode plots with
+    /// margins, a Kp range and sample rate, and a convergence check of step and rate.
+    #[command(long_about = commands::analyze::LONG_ABOUT)]
+    Analyze(commands::analyze::Args),
     /// Write an FMI 2.0 Co-Simulation FMU of a scenario's plant, controller or closed loop.
     #[command(long_about = commands::fmu::LONG_ABOUT)]
     Fmu(commands::fmu::Args),
@@ -98,6 +103,7 @@ fn main() -> ExitCode {
         Command::Merge(args) => commands::merge::execute(&ctx, &args),
         Command::Tune(args) => commands::tune::execute(&ctx, &args),
         Command::Fmu(args) => commands::fmu::execute(&ctx, &args),
+        Command::Analyze(args) => commands::analyze::execute(&ctx, &args),
         Command::Identify(args) => commands::identify::execute(&ctx, &args),
         Command::Excite(args) => commands::excite::execute(&ctx, &args),
     };

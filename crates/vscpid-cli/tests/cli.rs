@@ -63,6 +63,7 @@ fn every_command_has_help() {
         "identify",
         "excite",
         "fmu",
+        "analyze",
     ] {
         assert!(
             commands.contains(&expected),
@@ -80,6 +81,8 @@ fn every_command_has_help() {
     assert!(help.contains("fig3_static_trajectories_{model}.svg") && help.contains("metrics.csv"));
     let help = text(&vscpid(&["run", "--help"]).stdout);
     assert!(help.contains("{scenario}_{controller}.csv"));
+    let help = text(&vscpid(&["analyze", "--help"]).stdout);
+    assert!(help.contains("bode.svg") && help.contains("convergence.csv"));
 }
 
 #[test]

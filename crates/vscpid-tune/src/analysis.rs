@@ -19,7 +19,8 @@
 //!   phase margins ([`AnalysisOptions::gain_margin_db`], [`AnalysisOptions::phase_margin_deg`]),
 //!   scanned on a log grid of six decades about the design's own `kp` (the other gains kept),
 //!   and for a P controller alone about the gain with crossover at 1 rad/s.
-//! * **Sample rate.** [`SampleRateAdvice`]: `ωc·T ≤ 0.15` for the fastest crossover (Åström &
+//! * **Sample rate.** [`SampleRateAdvice`]: `ωc·T ≤ 0.15` for the fastest crossover of a loop
+//!   with positive margins (Åström &
 //!   Wittenmark, *Computer-Controlled Systems*, 3rd ed. 1997, ch. 7: `ωc·h ≈ 0.15–0.5`; at
 //!   0.15 the hold costs about 4° of phase) and ten samples a period of the highest hydraulic
 //!   frequency along the stroke.
@@ -28,7 +29,7 @@
 
 use std::f64::consts::PI;
 
-use nalgebra::Complex;
+pub use nalgebra::Complex;
 use vscpid_control::Direction;
 use vscpid_sim::convergence_check;
 use vscpid_sim::scenario::ConvergenceRow;
@@ -143,7 +144,8 @@ impl LoopAnalysis {
 /// The suggested control rate and the two rules behind it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SampleRateAdvice {
-    /// `ωc,max / 0.15` (Hz): the fastest crossover of the scenario's loops (`NaN`: none).
+    /// `ωc,max / 0.15` (Hz): the fastest crossover of the scenario's loops with positive gain
+    /// and phase margins in that direction (`NaN`: none).
     pub from_crossover_hz: f64,
     /// `10 · ωh,max / 2π` (Hz): ten samples a period of the highest hydraulic frequency
     /// along the stroke.
@@ -334,9 +336,13 @@ pub fn analyze(scenario: &Scenario, options: &AnalysisOptions) -> Result<Analysi
         loop_analysis(&response, &ControllerSpec::Pid(p_spec), None, o).ok_or_else(unsupported)?;
     p_only.kp_range = range;
 
+    // Only loops stable in the linearisation: an unstable loop's crossover says nothing
+    // about the rate its design needs.
     let wc_max = loops
         .iter()
-        .flat_map(|l| l.margins.iter().map(|m| m.crossover_rad_s))
+        .flat_map(|l| l.margins.iter())
+        .filter(|m| m.gain_margin_db > 0.0 && m.phase_margin_deg > 0.0)
+        .map(|m| m.crossover_rad_s)
         .filter(|w| w.is_finite())
         .fold(f64::NAN, f64::max);
     let wh_max = stroke

@@ -181,14 +181,31 @@ fn the_sample_rate_advice_follows_its_two_rules() {
     let wc = a
         .loops
         .iter()
-        .flat_map(|l| l.margins.iter().map(|m| m.crossover_rad_s))
-        .filter(|w| w.is_finite())
-        .fold(0.0, f64::max);
+        .flat_map(|l| l.margins.iter())
+        .filter(|m| m.gain_margin_db > 0.0 && m.phase_margin_deg > 0.0)
+        .map(|m| m.crossover_rad_s)
+        .fold(f64::NAN, f64::max);
     let wh = a.stroke.iter().map(|p| p.formula_rad_s).fold(0.0, f64::max);
     let r = a.sample_rate;
-    assert!((r.from_crossover_hz - wc / 0.15).abs() <= 1e-9 * r.from_crossover_hz);
+    // The paper's PD gains on this plant are unstable in the linearisation (they run held by
+    // the spool's saturation): no loop sets the crossover rule here.
+    assert!(wc.is_nan() && r.from_crossover_hz.is_nan(), "{wc} {r:?}");
     assert!((r.from_hydraulic_hz / (10.0 * wh / (2.0 * std::f64::consts::PI)) - 1.0).abs() < 1e-3);
-    assert_eq!(r.suggested_hz, r.from_crossover_hz.max(r.from_hydraulic_hz));
+    assert_eq!(r.suggested_hz, r.from_hydraulic_hz);
+    // With a P controller at its largest gain meeting the margins, the crossover rule.
+    let mut p = s.clone();
+    p.controllers = vec![ControllerSpec::Pid(PidSpec {
+        kp: a.p_only.kp.unwrap(),
+        ki: 0.0,
+        kd: 0.0,
+        velocity_feedforward: 0.0,
+        ..PidSpec::default()
+    })];
+    let b = analyze(&p, &quick()).unwrap();
+    let wc = b.loops[0].margins[0]
+        .crossover_rad_s
+        .max(b.loops[0].margins[1].crossover_rad_s);
+    assert!((b.sample_rate.from_crossover_hz / (wc / 0.15) - 1.0).abs() < 1e-12);
     assert_eq!(r.scenario_hz, s.sample.rate_hz);
 }
 

@@ -1,6 +1,7 @@
 //! One module per command. Later commands (`bench`, `montecarlo`, `merge`, `tune`) go here too,
 //! each with an `Args` (clap) and an `execute(&Context, &Args)`.
 
+pub mod analyze;
 pub mod bench;
 pub mod claims;
 mod common;
