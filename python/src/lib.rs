@@ -3,6 +3,7 @@
 //! Every function here calls one library function of the vscpid crates; the Python package
 //! (`python/vscpid/`) adds only the optional pandas / matplotlib conveniences.
 
+mod analyze;
 mod control;
 mod errors;
 mod identify;
@@ -40,6 +41,7 @@ fn _vscpid(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify::identify_records, m)?)?;
     m.add_function(wrap_pyfunction!(identify::excite_record, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze::analyze_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(simd::simd_info, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

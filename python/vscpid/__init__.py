@@ -25,6 +25,9 @@ function calls one library function; results come back as numpy arrays.
 * `tune(scenario, tune=["kp", "kd"], ...)`: a controller's gains under the spool, roughness,
   pressure, stroke, Theorem 1 and margin constraints, over a study's plant spread or an
   identification's intervals, with an out-of-sample check.
+* `analyze(scenario)`: the linear analysis (``vscpid analyze``): hydraulic natural frequency
+  and damping across the stroke, valve gains, open-loop responses with margins, a Kp range,
+  a suggested sample rate and a convergence check of step and rate.
 * `claims(...)`: the claim map (``vscpid claims``): the six verdicts over many readings of what
   the paper leaves open (rate, units, switching, load, reference, plant, PID integral).
 
@@ -39,6 +42,7 @@ import os
 from typing import Any, Dict, Optional, Sequence, Union
 
 from . import _vscpid
+from ._analyze import analyze
 from ._results import RunResult, RunResults
 from ._identify import Excitation, Identification, excite, identify
 from ._study import merge, montecarlo, read_runs_csv
@@ -63,6 +67,7 @@ __all__ = [
     "Excitation",
     "tune",
     "TuneResult",
+    "analyze",
     "control",
     "plant",
     "simd_path",

@@ -198,3 +198,14 @@ def tune_controller(
     threads: Optional[int],
 ) -> Dict[str, Any]:
     """See `vscpid.tune`."""
+
+def analyze_scenario(
+    scenario: Scenario,
+    position_m: float,
+    spool_opening_m: float,
+    stroke_points: int,
+    gain_margin_db: float,
+    phase_margin_deg: float,
+    convergence: bool,
+) -> Dict[str, Any]:
+    """See `vscpid.analyze`."""

@@ -21,7 +21,8 @@
 //!   and for a P controller alone about the gain with crossover at 1 rad/s.
 //! * **Sample rate.** [`SampleRateAdvice`]: `ωc·T ≤ 0.15` for the fastest crossover of a loop
 //!   with positive margins (Åström &
-//!   Wittenmark, *Computer-Controlled Systems*, 3rd ed. 1997, ch. 7: `ωc·h ≈ 0.15–0.5`; at
+//!   Wittenmark, *Computer-Controlled Systems*, 3rd ed. 1997, on the sampling period of a
+//!   discretised continuous design: `ωc·h ≈ 0.15–0.5`; at
 //!   0.15 the hold costs about 4° of phase) and ten samples a period of the highest hydraulic
 //!   frequency along the stroke.
 //!
@@ -95,7 +96,11 @@ pub struct ValveCoefficients {
     pub flow_gain_m2_per_s: f64,
     /// `Kc = −∂Q1/∂p1` of the valve's port (m³/s per Pa).
     pub flow_pressure_m3_per_s_pa: f64,
-    /// `Kq/A1`: the piston velocity per metre of spool with no load (1/s).
+    /// `Kq2 = ∂Q2/∂xv` of the rod port (`Q2` out of the rod side; m³/s per m).
+    pub rod_flow_gain_m2_per_s: f64,
+    /// The linearised plant's low-frequency piston velocity per metre of spool (1/s):
+    /// `Kv = (A1·Kq1/V1 + A2·Kq2/V2)/(A1²/V1 + A2²/V2)`, the ports' velocities `Kq1/A1` and
+    /// `Kq2/A2` weighted by the chambers' stiffness (equal at the rest pressures extending).
     pub velocity_gain_per_s: f64,
 }
 
@@ -280,15 +285,21 @@ pub fn analyze(scenario: &Scenario, options: &AnalysisOptions) -> Result<Analysi
                 let xv = sign * o.spool_opening_m.max(1e-12);
                 let hx = sign * 1e-9;
                 let q = |xv: f64, p1: f64| m.valve_flows_m3_s(xv, p1, p2).0;
+                let q2 = |xv: f64| m.valve_flows_m3_s(xv, p1, p2).1;
                 // One-sided towards the flow's own branch, as the linearisation.
                 let dp = -sign * 1e-3 * (spec.supply_pressure_pa - spec.tank_pressure_pa);
                 let kq = (q(xv + hx, p1) - q(xv, p1)) / hx;
+                let kq2 = (q2(xv + hx) - q2(xv)) / hx;
+                let (v1, v2) = m.chamber_volumes_m3(o.position_m);
+                let (a1, a2) = (spec.cap_area_m2, spec.rod_side_area_m2);
                 ValveCoefficients {
                     direction: d,
                     cap_pressure_pa: p1,
                     flow_gain_m2_per_s: kq,
                     flow_pressure_m3_per_s_pa: -(q(xv, p1 + dp) - q(xv, p1)) / dp,
-                    velocity_gain_per_s: kq / spec.cap_area_m2,
+                    rod_flow_gain_m2_per_s: kq2,
+                    velocity_gain_per_s: (a1 * kq / v1 + a2 * kq2 / v2)
+                        / (a1 * a1 / v1 + a2 * a2 / v2),
                 }
             };
             (

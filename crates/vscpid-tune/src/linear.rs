@@ -32,7 +32,9 @@
 //!
 //! The loop `L(jω)` closes with negative feedback. The phase margin is `180° + ∠L` at the
 //! first gain crossover `|L| = 1`; the gain margin `−20·log10|L|` at the first phase crossover
-//! `∠L = −180°` (unwrapped).
+//! `∠L = −180°` (unwrapped). The crossings are bracketed on the frequency grid and then found
+//! by bisection on the exact response: the hydraulic resonance is often narrower than the
+//! grid's spacing.
 
 use std::f64::consts::PI;
 
@@ -228,6 +230,8 @@ pub struct PlantResponse {
     w: Vec<f64>,
     /// Extension, retraction.
     p: [Vec<Complex<f64>>; 2],
+    /// `(A, B)` for extension, retraction: the crossings are refined on the exact response.
+    ab: [(DMatrix<f64>, DVector<f64>); 2],
     unit: f64,
     delay_s: f64,
 }
@@ -253,6 +257,7 @@ impl PlantResponse {
         Some(Self {
             w,
             p,
+            ab: lin.ab,
             unit: lin.unit,
             delay_s: lin.delay_s,
         })
@@ -324,22 +329,65 @@ impl PlantResponse {
             let phase = raw + offset;
             let mag = l.norm();
             if let Some((pw, pm, pp)) = prev {
-                let t = |a: f64, b: f64, target: f64| ((target - a) / (b - a)).clamp(0.0, 1.0);
                 if out.crossover_rad_s.is_nan() && pm >= 1.0 && mag < 1.0 {
-                    let f = t(pm.ln(), mag.ln(), 0.0);
-                    out.crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                    out.phase_margin_deg = 180.0 + (pp + f * (phase - pp)).to_degrees();
+                    let (wc, l) = self.refine(spec, direction, (pw, pp), (w, phase), |l, _| {
+                        l.norm() >= 1.0
+                    })?;
+                    out.crossover_rad_s = wc;
+                    out.phase_margin_deg = 180.0 + l.1.to_degrees();
                 }
                 if out.phase_crossover_rad_s.is_nan() && pp > -PI && phase <= -PI {
-                    let f = t(pp, phase, -PI);
-                    out.phase_crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                    let m = (pm.ln() + f * (mag.ln() - pm.ln())).exp();
-                    out.gain_margin_db = -20.0 * m.log10();
+                    let (wp, l) = self.refine(spec, direction, (pw, pp), (w, phase), |_, ph| {
+                        ph > -PI
+                    })?;
+                    out.phase_crossover_rad_s = wp;
+                    out.gain_margin_db = -20.0 * l.0.log10();
                 }
             }
             prev = Some((w, mag, phase));
         }
         Some(out)
+    }
+
+    /// The crossing between grid points `lo` and `hi` (each `(ω, unwrapped phase)`), by
+    /// bisection in `log ω` on the exact `L(jω)` (a lightly damped hydraulic resonance is
+    /// narrower than the grid's spacing: interpolating between grid points would miss its
+    /// peak by up to a few dB). `before(L, phase)` holds on the `lo` side. Returns the
+    /// crossing and `(|L|, unwrapped phase)` there.
+    fn refine(
+        &self,
+        spec: &ControllerSpec,
+        direction: Direction,
+        (mut w0, mut ph0): (f64, f64),
+        (mut w1, mut ph1): (f64, f64),
+        before: impl Fn(Complex<f64>, f64) -> bool,
+    ) -> Option<(f64, (f64, f64))> {
+        let (a, b) = &self.ab[usize::from(direction == Direction::Retraction)];
+        let eval = |w: f64, near: f64| -> Option<(Complex<f64>, f64)> {
+            let l = controller(spec, self.unit, w)?
+                * response(a, b, w)
+                * Complex::from_polar(1.0, -w * self.delay_s);
+            // The unwrapped phase: the branch nearest the phase interpolated between the
+            // bracketing grid points.
+            let raw = l.arg();
+            let k = ((near - raw) / (2.0 * PI)).round();
+            Some((l, raw + 2.0 * PI * k))
+        };
+        let mut last = None;
+        for _ in 0..40 {
+            let w = (w0 * w1).sqrt();
+            let (l, ph) = eval(w, 0.5 * (ph0 + ph1))?;
+            last = Some((w, (l.norm(), ph)));
+            if before(l, ph) {
+                (w0, ph0) = (w, ph);
+            } else {
+                (w1, ph1) = (w, ph);
+            }
+            if w1 / w0 - 1.0 < 1e-9 {
+                break;
+            }
+        }
+        last
     }
 
     /// The worse of the two directions' margins ([`LinearMargins::worse`]).

@@ -108,28 +108,59 @@ fn the_valve_coefficients_are_the_orifice_equation_by_hand() {
     assert!((got / kc - 1.0).abs() < 0.02, "{got} vs {kc}");
 }
 
-/// The P controller's largest gain with a 6 dB gain margin against the textbook rule for a
-/// valve-controlled cylinder: `|L(jωh)| = Kv/(2 ζh ωh)`, so 6 dB is `Kv = ζh ωh`
-/// (Merritt 1967, §8: the loop is stable for `Kv < 2 ζh ωh`), with `Kv = kp·unit·Kq/A1`.
+/// The P controller's gain margin against the textbook rule for a valve-controlled cylinder:
+/// with `P(s) = Kv/(s(s²/ωh² + 2ζh s/ωh + 1))`, `|L(jωh)| = Kv/(2 ζh ωh)`, so the gain margin
+/// is `20·log10(2 ζh ωh / Kv)` (Merritt 1967, §8: the loop is stable for `Kv < 2 ζh ωh`), with
+/// `Kv = kp·unit·Kq/A1` from the orifice equation, in each direction. The resonance is narrower
+/// than the frequency grid's spacing: this holds only because the crossing is refined.
 #[test]
-fn the_p_gain_limit_is_the_hydraulic_damping_rule() {
+fn the_p_gain_margin_is_the_hydraulic_damping_rule() {
     let s = example("twochamber-ideal-valve.toml");
     let a = analyze(&s, &quick()).unwrap();
     let r = a.p_only.kp_range.unwrap();
-    assert!(
-        r.lowest_at_scan_edge && !r.highest_at_scan_edge && r.contiguous,
-        "{r:?}"
-    );
+    assert!(r.lowest_at_scan_edge && !r.highest_at_scan_edge && r.contiguous, "{r:?}");
     let unit = s.controller.output_unit.spool_m_per_unit();
     let p = &s.plant.twochamber;
-    // The retracting flow gain is the larger (the worse direction).
-    let kq = a.valve.unwrap()[1].flow_gain_m2_per_s;
-    // Retracting, the position moves A2 per unit rod-side flow: Kv = Kq2/A2 with Kq2 the
-    // rod port's gain; the cap port's Kq with A1 gives the same velocity to within the
-    // compressibility, so use it.
-    let kv = r.highest * unit * kq / p.cap_area_m2;
-    let rule = a.operating_point.damping_ratio * a.operating_point.natural_frequency_rad_s;
-    assert!((kv / rule - 1.0).abs() < 0.25, "Kv {kv} vs ζh·ωh {rule}");
+    let (cdw, rho, ps) = (
+        p.discharge_coefficient * p.area_gradient_m,
+        p.oil_density_kg_per_m3,
+        p.supply_pressure_pa,
+    );
+    let n = p.rod_side_area_m2 / p.cap_area_m2;
+    let p1 = n.powi(3) * ps / (1.0 + n.powi(3));
+    let p2 = n * n * (ps - p1);
+    // Cap and rod ports' flow gains extending (supply to cap, rod to tank) and retracting
+    // (cap to tank, supply to rod).
+    let kq = [
+        (
+            cdw * (2.0 * (ps - p1) / rho).sqrt(),
+            cdw * (2.0 * p2 / rho).sqrt(),
+        ),
+        (
+            cdw * (2.0 * p1 / rho).sqrt(),
+            cdw * (2.0 * (ps - p2) / rho).sqrt(),
+        ),
+    ];
+    // The low-frequency velocity of the linearised chambers: with p1' = βe/V1 (Kq1 xv − A1 v)
+    // and p2' = βe/V2 (A2 v − Kq2 xv) and no net force change, A1 p1' = A2 p2'.
+    let (v1, v2) = (p.cap_volume_m3, p.rod_side_volume_m3);
+    let (a1, a2) = (p.cap_area_m2, p.rod_side_area_m2);
+    let kv_per_spool =
+        |(k1, k2): (f64, f64)| (a1 * k1 / v1 + a2 * k2 / v2) / (a1 * a1 / v1 + a2 * a2 / v2);
+    let (z, w) = (
+        a.operating_point.damping_ratio,
+        a.operating_point.natural_frequency_rad_s,
+    );
+    for d in 0..2 {
+        assert!((a.valve.unwrap()[d].velocity_gain_per_s / kv_per_spool(kq[d]) - 1.0).abs() < 0.01);
+        let kv = r.highest * unit * kv_per_spool(kq[d]);
+        let rule = 20.0 * (2.0 * z * w / kv).log10();
+        let got = a.p_only.margins[d].gain_margin_db;
+        assert!((got - rule).abs() < 0.5, "direction {d}: {got} dB vs rule {rule} dB");
+    }
+    // The top of the range is within one scan step (0.5 dB) of 6 dB in the worse direction.
+    let gm = a.p_only.worse().gain_margin_db;
+    assert!((6.0..6.6).contains(&gm), "{gm}");
 }
 
 /// The closed-loop bandwidth predicted for a P controller against a simulated 1 mm step of

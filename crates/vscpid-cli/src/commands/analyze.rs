@@ -187,7 +187,7 @@ fn summary_text(a: &Analysis) -> String {
         for (d, c) in DIRS.iter().zip(v) {
             let _ = writeln!(
                 t,
-                "valve, {d}: Kq {} m³/s per m, Kc {} m³/s per Pa, velocity gain {} 1/s",
+                "valve, {d}: Kq {} m³/s per m, Kc {} m³/s per Pa, velocity gain Kv {} 1/s",
                 num(c.flow_gain_m2_per_s),
                 num(c.flow_pressure_m3_per_s_pa),
                 num(c.velocity_gain_per_s)
@@ -395,7 +395,7 @@ fn write_outputs(out: &std::path::Path, a: &Analysis) -> Result<()> {
                 "cap pressure [MPa]",
                 "Kq [m³/s per m]",
                 "Kc [m³/s per Pa]",
-                "velocity gain Kq/A1 [1/s]",
+                "velocity gain Kv [1/s]",
             ]
             .map(String::from)
             .to_vec(),
