@@ -337,9 +337,8 @@ impl PlantResponse {
                     out.phase_margin_deg = 180.0 + l.1.to_degrees();
                 }
                 if out.phase_crossover_rad_s.is_nan() && pp > -PI && phase <= -PI {
-                    let (wp, l) = self.refine(spec, direction, (pw, pp), (w, phase), |_, ph| {
-                        ph > -PI
-                    })?;
+                    let (wp, l) =
+                        self.refine(spec, direction, (pw, pp), (w, phase), |_, ph| ph > -PI)?;
                     out.phase_crossover_rad_s = wp;
                     out.gain_margin_db = -20.0 * l.0.log10();
                 }

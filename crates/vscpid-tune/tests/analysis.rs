@@ -118,7 +118,10 @@ fn the_p_gain_margin_is_the_hydraulic_damping_rule() {
     let s = example("twochamber-ideal-valve.toml");
     let a = analyze(&s, &quick()).unwrap();
     let r = a.p_only.kp_range.unwrap();
-    assert!(r.lowest_at_scan_edge && !r.highest_at_scan_edge && r.contiguous, "{r:?}");
+    assert!(
+        r.lowest_at_scan_edge && !r.highest_at_scan_edge && r.contiguous,
+        "{r:?}"
+    );
     let unit = s.controller.output_unit.spool_m_per_unit();
     let p = &s.plant.twochamber;
     let (cdw, rho, ps) = (
@@ -156,7 +159,10 @@ fn the_p_gain_margin_is_the_hydraulic_damping_rule() {
         let kv = r.highest * unit * kv_per_spool(kq[d]);
         let rule = 20.0 * (2.0 * z * w / kv).log10();
         let got = a.p_only.margins[d].gain_margin_db;
-        assert!((got - rule).abs() < 0.5, "direction {d}: {got} dB vs rule {rule} dB");
+        assert!(
+            (got - rule).abs() < 0.5,
+            "direction {d}: {got} dB vs rule {rule} dB"
+        );
     }
     // The top of the range is within one scan step (0.5 dB) of 6 dB in the worse direction.
     let gm = a.p_only.worse().gain_margin_db;

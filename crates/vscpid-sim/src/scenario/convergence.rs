@@ -94,7 +94,7 @@ pub struct ConvergenceRow {
 /// sampled-data loop's own dependence on its rate (the controller changes with it).
 ///
 /// # Errors
-/// The first run's error; a halved step past the scenario limits (`substeps <= 1000`,
+/// The first run's error other than a diverged state (which gives NaN changes); a halved step past the scenario limits (`substeps <= 1000`,
 /// `rtol >= 1e-14`, `atol >= 1e-18`) or a doubled rate past `rate_hz <= 1e6` is the validation
 /// error naming that key.
 pub fn convergence_check(scenario: &Scenario) -> Result<Vec<ConvergenceRow>, SimError> {
@@ -111,10 +111,15 @@ pub fn convergence_check(scenario: &Scenario) -> Result<Vec<ConvergenceRow>, Sim
     let mut fast = scenario.clone();
     fast.sample.rate_hz *= 2.0;
     let fast = PreparedScenario::new(&fast)?;
+    // A run whose state left the finite numbers gives NaN changes (the check says "did not
+    // converge"), not an error for the whole scenario.
     let run = |p: &PreparedScenario, index: usize| -> Result<(Vec<f64>, f64), SimError> {
         let mut rec = PositionRecorder(Vec::new());
-        let summary = p.run(index, MetricNeeds::CORE, &mut [&mut rec])?;
-        Ok((rec.0, summary.metrics.rmse_m))
+        match p.run(index, MetricNeeds::CORE, &mut [&mut rec]) {
+            Ok(summary) => Ok((rec.0, summary.metrics.rmse_m)),
+            Err(SimError::NonFinite { .. }) => Ok((vec![f64::NAN], f64::NAN)),
+            Err(e) => Err(e),
+        }
     };
     let delta = |(y, r): &(Vec<f64>, f64), (yf, rf): &(Vec<f64>, f64), stride: usize| {
         let mut worst: f64 = 0.0;
