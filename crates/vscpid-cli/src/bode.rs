@@ -62,7 +62,7 @@ pub fn bode(title: &str, curves: &[BodeCurve]) -> Result<String> {
             -1080.0,
             360.0,
         );
-        let panels: [(&DrawingArea<_, _>, &str, (f64, f64), f64, bool); 2] = [
+        let panels = [
             (&top, "|L| [dB]", (m.0.min(-20.0), m.1.max(20.0)), 0.0, true),
             (
                 &bottom,

@@ -154,9 +154,9 @@ fn the_p_gain_margin_is_the_hydraulic_damping_rule() {
         a.operating_point.damping_ratio,
         a.operating_point.natural_frequency_rad_s,
     );
-    for d in 0..2 {
-        assert!((a.valve.unwrap()[d].velocity_gain_per_s / kv_per_spool(kq[d]) - 1.0).abs() < 0.01);
-        let kv = r.highest * unit * kv_per_spool(kq[d]);
+    for (d, &k) in kq.iter().enumerate() {
+        assert!((a.valve.unwrap()[d].velocity_gain_per_s / kv_per_spool(k) - 1.0).abs() < 0.01);
+        let kv = r.highest * unit * kv_per_spool(k);
         let rule = 20.0 * (2.0 * z * w / kv).log10();
         let got = a.p_only.margins[d].gain_margin_db;
         assert!(

@@ -293,14 +293,14 @@ fn write_outputs(out: &std::path::Path, a: &Analysis) -> Result<()> {
 
     let mut lp = String::from("loop,kp,direction,crossover_hz,phase_margin_deg,phase_crossover_hz,gain_margin_db,closed_loop_bandwidth_hz,kp_lowest,kp_highest\n");
     for l in loop_rows(a) {
-        for d in 0..2 {
+        for (d, dir) in DIRS.iter().enumerate() {
             let m = l.margins[d];
             let _ = writeln!(
                 lp,
                 "{},{},{},{},{},{},{},{},{},{}",
                 l.controller,
                 l.kp.map_or(String::new(), cell),
-                DIRS[d],
+                dir,
                 cell(hz(m.crossover_rad_s)),
                 cell(m.phase_margin_deg),
                 cell(hz(m.phase_crossover_rad_s)),
