@@ -32,7 +32,9 @@
 //!
 //! The loop `L(jω)` closes with negative feedback. The phase margin is `180° + ∠L` at the
 //! first gain crossover `|L| = 1`; the gain margin `−20·log10|L|` at the first phase crossover
-//! `∠L = −180°` (unwrapped).
+//! `∠L = −180°` (unwrapped). The crossings are bracketed on the frequency grid and then found
+//! by bisection on the exact response: the hydraulic resonance is often narrower than the
+//! grid's spacing.
 
 use std::f64::consts::PI;
 
@@ -87,8 +89,9 @@ const POINTS: usize = 2000;
 fn linearise<P: Plant<N>, const N: usize>(
     plant: &P,
     direction: Direction,
+    position_m: f64,
 ) -> (DMatrix<f64>, DVector<f64>) {
-    let x0 = plant.rest_state(0.0, 0.0);
+    let x0 = plant.rest_state(position_m, 0.0);
     let f = |x: &[f64; N], u: f64| {
         let mut dx = [0.0; N];
         let input = PlantInput {
@@ -121,7 +124,7 @@ fn linearise<P: Plant<N>, const N: usize>(
 }
 
 /// `P(jω)` of a linearised plant.
-fn response(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> Complex<f64> {
+pub(crate) fn response(a: &DMatrix<f64>, b: &DVector<f64>, w: f64) -> Complex<f64> {
     let n = a.nrows();
     let m = DMatrix::from_fn(n, n, |i, j| {
         let diag = if i == j {
@@ -149,7 +152,7 @@ fn switching_slope(kind: SwitchingKind, width: f64) -> Option<f64> {
 
 /// The controller's linear part `C(jω)` in metres of spool per metre of error, `None` for a
 /// law without one (SMC, VSPID with `sign`).
-fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> {
+pub(crate) fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> {
     let s = Complex::new(0.0, w);
     let zero = Complex::new(0.0, 0.0);
     let c = match spec {
@@ -183,24 +186,29 @@ fn controller(spec: &ControllerSpec, unit: f64, w: f64) -> Option<Complex<f64>> 
 }
 
 /// A scenario's plant linearised for both directions, with the loop's unit and delay.
-struct Linearised {
+pub(crate) struct Linearised {
     /// `(A, B)` for extension, retraction.
-    ab: [(DMatrix<f64>, DVector<f64>); 2],
-    unit: f64,
-    delay_s: f64,
-    sample_period_s: f64,
+    pub(crate) ab: [(DMatrix<f64>, DVector<f64>); 2],
+    pub(crate) unit: f64,
+    pub(crate) delay_s: f64,
+    pub(crate) sample_period_s: f64,
 }
 
 impl Linearised {
     fn of(scenario: &Scenario) -> Option<Self> {
+        Self::at(scenario, 0.0)
+    }
+
+    /// Linearised at rest at `position_m` (0: mid-stroke).
+    pub(crate) fn at(scenario: &Scenario, position_m: f64) -> Option<Self> {
         let mut s = scenario.clone();
         s.plant.twochamber.coulomb_friction_n = 0.0;
         s.plant.twochamber.static_friction_n = 0.0;
         s.disturbance.clear();
         let plants = s.build_plants().ok()?;
         let lin = |d: Direction| match &plants {
-            ScenarioPlants::TwoChamber(p) => Some(linearise(&p[0].plant, d)),
-            ScenarioPlants::Paper(p) => Some(linearise(&p[0].plant, d)),
+            ScenarioPlants::TwoChamber(p) => Some(linearise(&p[0].plant, d, position_m)),
+            ScenarioPlants::Paper(p) => Some(linearise(&p[0].plant, d, position_m)),
             _ => None,
         };
         let ts = 1.0 / s.sample.rate_hz;
@@ -222,6 +230,8 @@ pub struct PlantResponse {
     w: Vec<f64>,
     /// Extension, retraction.
     p: [Vec<Complex<f64>>; 2],
+    /// `(A, B)` for extension, retraction: the crossings are refined on the exact response.
+    ab: [(DMatrix<f64>, DVector<f64>); 2],
     unit: f64,
     delay_s: f64,
 }
@@ -230,7 +240,12 @@ impl PlantResponse {
     /// The response of `scenario`'s plant, with its sample period, `[sensing] delay_samples`
     /// and output unit; `None` for a plant model this module does not know.
     pub fn of(scenario: &Scenario) -> Option<Self> {
-        let lin = Linearised::of(scenario)?;
+        Self::at(scenario, 0.0)
+    }
+
+    /// The response of `scenario`'s plant linearised at rest at `position_m` (0: mid-stroke).
+    pub fn at(scenario: &Scenario, position_m: f64) -> Option<Self> {
+        let lin = Linearised::at(scenario, position_m)?;
         let (w0, w1) = (1e-2f64, PI / lin.sample_period_s);
         let w: Vec<f64> = (0..=POINTS)
             .map(|k| w0 * (w1 / w0).powf(k as f64 / POINTS as f64))
@@ -242,6 +257,7 @@ impl PlantResponse {
         Some(Self {
             w,
             p,
+            ab: lin.ab,
             unit: lin.unit,
             delay_s: lin.delay_s,
         })
@@ -250,6 +266,38 @@ impl PlantResponse {
     /// The responses of many plants, in parallel.
     pub fn of_all(scenarios: &[Scenario]) -> Vec<Option<Self>> {
         scenarios.par_iter().map(Self::of).collect()
+    }
+
+    /// The frequencies (rad/s) of the response, log-spaced up to Nyquist.
+    pub fn frequencies_rad_s(&self) -> &[f64] {
+        &self.w
+    }
+
+    /// The plant's `P(jω)` (metres of position per metre of spool command) in `direction` at
+    /// [`Self::frequencies_rad_s`].
+    pub fn plant_in(&self, direction: Direction) -> &[Complex<f64>] {
+        &self.p[usize::from(direction == Direction::Retraction)]
+    }
+
+    /// The open loop `L(jω) = C(jω)·P(jω)·e^{−jωT(d+½)}` of `spec` in `direction` at
+    /// [`Self::frequencies_rad_s`], `None` for a law without a linear part.
+    pub fn open_loop_in(
+        &self,
+        spec: &ControllerSpec,
+        direction: Direction,
+    ) -> Option<Vec<Complex<f64>>> {
+        let p = &self.p[usize::from(direction == Direction::Retraction)];
+        self.w
+            .iter()
+            .zip(p)
+            .map(|(&w, &pw)| {
+                Some(
+                    controller(spec, self.unit, w)?
+                        * pw
+                        * Complex::from_polar(1.0, -w * self.delay_s),
+                )
+            })
+            .collect()
     }
 
     /// The margins of the loop closed by `spec` in `direction`, `None` for a law without a
@@ -281,22 +329,64 @@ impl PlantResponse {
             let phase = raw + offset;
             let mag = l.norm();
             if let Some((pw, pm, pp)) = prev {
-                let t = |a: f64, b: f64, target: f64| ((target - a) / (b - a)).clamp(0.0, 1.0);
                 if out.crossover_rad_s.is_nan() && pm >= 1.0 && mag < 1.0 {
-                    let f = t(pm.ln(), mag.ln(), 0.0);
-                    out.crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                    out.phase_margin_deg = 180.0 + (pp + f * (phase - pp)).to_degrees();
+                    let (wc, l) = self.refine(spec, direction, (pw, pp), (w, phase), |l, _| {
+                        l.norm() >= 1.0
+                    })?;
+                    out.crossover_rad_s = wc;
+                    out.phase_margin_deg = 180.0 + l.1.to_degrees();
                 }
                 if out.phase_crossover_rad_s.is_nan() && pp > -PI && phase <= -PI {
-                    let f = t(pp, phase, -PI);
-                    out.phase_crossover_rad_s = (pw.ln() + f * (w.ln() - pw.ln())).exp();
-                    let m = (pm.ln() + f * (mag.ln() - pm.ln())).exp();
-                    out.gain_margin_db = -20.0 * m.log10();
+                    let (wp, l) =
+                        self.refine(spec, direction, (pw, pp), (w, phase), |_, ph| ph > -PI)?;
+                    out.phase_crossover_rad_s = wp;
+                    out.gain_margin_db = -20.0 * l.0.log10();
                 }
             }
             prev = Some((w, mag, phase));
         }
         Some(out)
+    }
+
+    /// The crossing between grid points `lo` and `hi` (each `(ω, unwrapped phase)`), by
+    /// bisection in `log ω` on the exact `L(jω)` (a lightly damped hydraulic resonance is
+    /// narrower than the grid's spacing: interpolating between grid points would miss its
+    /// peak by up to a few dB). `before(L, phase)` holds on the `lo` side. Returns the
+    /// crossing and `(|L|, unwrapped phase)` there.
+    fn refine(
+        &self,
+        spec: &ControllerSpec,
+        direction: Direction,
+        (mut w0, mut ph0): (f64, f64),
+        (mut w1, mut ph1): (f64, f64),
+        before: impl Fn(Complex<f64>, f64) -> bool,
+    ) -> Option<(f64, (f64, f64))> {
+        let (a, b) = &self.ab[usize::from(direction == Direction::Retraction)];
+        let eval = |w: f64, near: f64| -> Option<(Complex<f64>, f64)> {
+            let l = controller(spec, self.unit, w)?
+                * response(a, b, w)
+                * Complex::from_polar(1.0, -w * self.delay_s);
+            // The unwrapped phase: the branch nearest the phase interpolated between the
+            // bracketing grid points.
+            let raw = l.arg();
+            let k = ((near - raw) / (2.0 * PI)).round();
+            Some((l, raw + 2.0 * PI * k))
+        };
+        let mut last = None;
+        for _ in 0..40 {
+            let w = (w0 * w1).sqrt();
+            let (l, ph) = eval(w, 0.5 * (ph0 + ph1))?;
+            last = Some((w, (l.norm(), ph)));
+            if before(l, ph) {
+                (w0, ph0) = (w, ph);
+            } else {
+                (w1, ph1) = (w, ph);
+            }
+            if w1 / w0 - 1.0 < 1e-9 {
+                break;
+            }
+        }
+        last
     }
 
     /// The worse of the two directions' margins ([`LinearMargins::worse`]).
