@@ -183,7 +183,7 @@ impl FmuConfig {
         let mut scenario = self.scenario.clone();
         if self.part == Part::Plant {
             let u = scenario.uncertainty;
-            scenario.plant.paper = scenario.plant.paper.scaled(&u);
+            scenario.plant.paper = scenario.plant.paper.map(|p| p.scaled(&u));
             scenario.plant.twochamber = scenario.plant.twochamber.scaled(&u);
             scenario.uncertainty = vscpid_plant::ParameterScaling::default();
         }

@@ -107,11 +107,12 @@ impl PlantCore {
         }
         Ok(match s.plant.model {
             PlantModelKind::Paper => {
-                let params =
-                    PaperParams::try_new(s.plant.paper).map_err(|source| ScenarioError::Param {
+                let params = PaperParams::try_new(s.plant.paper_spec()).map_err(|source| {
+                    ScenarioError::Param {
                         section: "plant.paper".into(),
                         source,
-                    })?;
+                    }
+                })?;
                 let plant = PaperModel::new(params);
                 let x = plant.rest_state(y0, input.load_force_n);
                 Self::Paper(State { plant, x })

@@ -39,7 +39,7 @@ macro_rules! paper {
             name: concat!("plant.paper.", stringify!($field)).to_string(),
             ty: VarType::Real { unit: $unit },
             description: $desc,
-            access: Access::Real(|p| Some(&mut p.scenario.plant.paper.$field)),
+            access: Access::Real(|p| Some(&mut p.scenario.plant.paper_mut().$field)),
         }
     };
 }

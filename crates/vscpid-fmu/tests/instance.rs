@@ -225,7 +225,7 @@ fn a_bad_parameter_is_reported_as_the_scenario_validation_reports_it() {
     let s = scenario(PlantModelKind::Paper, 0.1);
     // Independent expectation: the scenario with the same value, validated by vscpid-sim.
     let mut bad = s.clone();
-    bad.plant.paper.mass_kg = -1.0;
+    bad.plant.paper_mut().mass_kg = -1.0;
     let expected = bad.validate().unwrap_err().to_string();
     assert!(expected.contains("plant.paper.mass_kg = -1"), "{expected}");
     for part in [Part::Plant, Part::Loop] {

@@ -33,7 +33,7 @@ impl PlantScales {
         let t = &scenario.plant.twochamber;
         let (beta, a1, a2, v1, v2, m, cd, w, ps, rho) = match scenario.plant.model {
             PlantModelKind::Paper => {
-                let p = &scenario.plant.paper;
+                let p = &scenario.plant.paper_spec();
                 (
                     p.bulk_modulus_pa,
                     p.cap_area_m2,

@@ -43,6 +43,8 @@ pub struct Theorem1 {
     pub load_max: (f64, f64),
     /// The report.
     pub report: StabilityReport,
+    /// The design model the check used ([`vscpid_sim::scenario::PlantSection::design_model_text`]).
+    pub design_model: String,
 }
 
 impl Theorem1 {
@@ -58,7 +60,7 @@ impl Theorem1 {
         m
     }
 
-    /// A readable text: inputs, then the report's table.
+    /// A readable text: inputs, the design model, then the report's table.
     pub fn to_text(&self) -> String {
         let g = &self.inputs.gains;
         let a = &self.inputs.bounds;
@@ -72,7 +74,7 @@ impl Theorem1 {
             "controller {}: Kp = {}, Kd = {}, λ1 = {}, λ2 = {}, h = {} (u in {unit} of spool)\n\
              Assumption A: α1 = {:.4e} m, α2 = {:.4e} m/s, α3 = {:.4e} m/s², α4 = {:.4e} m/s³, \
              α5 = {:.4e} m/s³ (|FL| ≤ {:.1} N, |FL'| ≤ {:.4e} N/s)\n\
-             envelope: pL ∈ [{:.3e}, {:.3e}] Pa, |xv| ≤ {:.3e} m\n\n{}\n\nTheorem 1 for these \
+             envelope: pL ∈ [{:.3e}, {:.3e}] Pa, |xv| ≤ {:.3e} m\n{}\n{}\n\nTheorem 1 for these \
              gains: {}\n",
             self.controller,
             g.kp,
@@ -90,6 +92,7 @@ impl Theorem1 {
             e.load_pressure_min_pa,
             e.load_pressure_max_pa,
             e.spool_max_m,
+            self.design_model,
             self.report,
             if self.report.holds() {
                 "all conditions HOLD in both directions"
@@ -132,10 +135,9 @@ pub fn theorem1(scenario: &Scenario) -> Result<Theorem1, PaperError> {
         })
         .ok_or(PaperError::NoVscpid)?;
     let gains = spec.gains();
-    let model = PaperModel::new(
-        PaperParams::try_new(scenario.plant.paper).map_err(PaperError::PaperParams)?,
-    );
-    let ps = scenario.plant.paper.supply_pressure_pa;
+    let (design, _) = scenario.plant.design_model();
+    let model = PaperModel::new(PaperParams::try_new(design).map_err(PaperError::PaperParams)?);
+    let ps = design.supply_pressure_pa;
     let envelope = Envelope {
         load_pressure_min_pa: -0.5 * ps,
         load_pressure_max_pa: 0.5 * ps,
@@ -197,5 +199,6 @@ pub fn theorem1(scenario: &Scenario) -> Result<Theorem1, PaperError> {
         inputs,
         load_max: (fl_max, fl_rate_max),
         report,
+        design_model: scenario.plant.design_model_text(),
     })
 }

@@ -405,3 +405,57 @@ fn paper_divergence_bound_must_be_positive_and_finite() {
     let column = (s.cap_volume_m3 / s.cap_area_m2).min(s.rod_side_volume_m3 / s.rod_side_area_m2);
     assert!(s.divergence_bound_m < column && column < 0.103, "{column}");
 }
+
+/// The design model of a two-chamber cylinder: the same quantities, the chamber volumes at the
+/// operating point (hand values for a cylinder frozen 30 mm out of mid-stroke), nothing of the
+/// two-chamber model's extra effects.
+#[test]
+fn design_model_of_a_two_chamber_cylinder_is_the_same_cylinder() {
+    let spec = TwoChamberSpec {
+        supply_pressure_pa: 2.0e7,
+        tank_pressure_pa: 3.0e5,
+        cap_area_m2: 3.0e-3,
+        rod_side_area_m2: 2.0e-3,
+        cap_volume_m3: 8.0e-4,
+        rod_side_volume_m3: 6.0e-4,
+        stroke_m: 0.4,
+        variable_volumes: false,
+        volume_freeze_position_m: 0.03,
+        mass_kg: 250.0,
+        area_gradient_m: 6.0e-3,
+        ..TwoChamberSpec::default()
+    };
+    let d = spec.design_model();
+    // V1 + A1 y* = 8e-4 + 3e-3 * 0.03 = 8.9e-4; V2 - A2 y* = 6e-4 - 2e-3 * 0.03 = 5.4e-4.
+    assert!(
+        (d.cap_volume_m3 - 8.9e-4).abs() < 1e-18,
+        "{}",
+        d.cap_volume_m3
+    );
+    assert!((d.rod_side_volume_m3 - 5.4e-4).abs() < 1e-18);
+    assert_eq!(d.supply_pressure_pa, 2.0e7);
+    assert_eq!(d.return_pressure_pa, 3.0e5);
+    assert_eq!((d.cap_area_m2, d.rod_side_area_m2), (3.0e-3, 2.0e-3));
+    assert_eq!((d.mass_kg, d.area_gradient_m), (250.0, 6.0e-3));
+    assert_eq!(d.divergence_bound_m, 0.2);
+    assert!(PaperParams::try_new(d).is_ok());
+    // With variable volumes the operating point is mid-stroke, where V1 and V2 are stated.
+    let mid = TwoChamberSpec {
+        variable_volumes: true,
+        ..spec
+    }
+    .design_model();
+    assert_eq!(
+        (mid.cap_volume_m3, mid.rod_side_volume_m3),
+        (8.0e-4, 6.0e-4)
+    );
+    // The default cylinder is eq. (23)'s: its design model is the paper's parameter set.
+    let paper = TwoChamberSpec::default().design_model();
+    assert_eq!(
+        PaperParamsSpec {
+            divergence_bound_m: 0.1,
+            ..paper
+        },
+        PaperParamsSpec::paper_eq23()
+    );
+}

@@ -187,7 +187,7 @@ impl PositionBound {
                 }
             }
             PlantModelKind::Paper => {
-                let b = scenario.plant.paper.divergence_bound_m;
+                let b = scenario.plant.paper_spec().divergence_bound_m;
                 Self {
                     limit_m: b,
                     model: PlantModelKind::Paper,
@@ -454,7 +454,7 @@ mod tests {
         // The paper model's bound does not follow the two-chamber stroke.
         s.plant.twochamber.stroke_m = 0.02;
         assert_eq!(PositionBound::of(&s).limit_m, 0.1);
-        s.plant.paper.divergence_bound_m = 0.5;
+        s.plant.paper_mut().divergence_bound_m = 0.5;
         assert_eq!(PositionBound::of(&s).limit_m, 0.5);
     }
 

@@ -118,7 +118,7 @@ fn non_default_values_round_trip() {
     s.sample.rate_hz = 5000.0;
     s.sample.substeps = 3;
     s.plant.model = PlantModelKind::Twochamber;
-    s.plant.paper.mass_kg = 120.0;
+    s.plant.paper_mut().mass_kg = 120.0;
     s.plant.twochamber.coulomb_friction_n = 55.0;
     s.plant.twochamber.static_friction_n = 70.0;
     s.uncertainty.bulk_modulus = 0.8;

@@ -220,7 +220,10 @@ impl MetricKind {
 /// Nominal largest force the cylinder can push: supply pressure times cap-side area (N).
 pub fn max_force_n(s: &Scenario) -> f64 {
     match s.plant.model {
-        PlantModelKind::Paper => s.plant.paper.supply_pressure_pa * s.plant.paper.cap_area_m2,
+        PlantModelKind::Paper => {
+            let p = s.plant.paper_spec();
+            p.supply_pressure_pa * p.cap_area_m2
+        }
         PlantModelKind::Twochamber => {
             s.plant.twochamber.supply_pressure_pa * s.plant.twochamber.cap_area_m2
         }

@@ -217,7 +217,7 @@ impl PlantLimits {
     pub fn of(s: &Scenario) -> Self {
         let t = &s.plant.twochamber;
         let supply = match s.plant.model {
-            PlantModelKind::Paper => s.plant.paper.supply_pressure_pa,
+            PlantModelKind::Paper => s.plant.paper_spec().supply_pressure_pa,
             _ => t.supply_pressure_pa,
         };
         Self {

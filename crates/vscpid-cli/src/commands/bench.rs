@@ -408,7 +408,7 @@ fn ns_per_rk4<P: Plant<N>, const N: usize>(plant: &P, h: f64, repeats: usize) ->
 }
 
 fn paper_plant(s: &Scenario) -> Result<PaperModel> {
-    Ok(PaperModel::new(PaperParams::try_new(s.plant.paper)?))
+    Ok(PaperModel::new(PaperParams::try_new(s.plant.paper_spec())?))
 }
 
 fn two_chamber_plant(spec: TwoChamberSpec) -> Result<TwoChamberModel> {

@@ -184,6 +184,41 @@ impl TwoChamberSpec {
         }
     }
 
+    /// The paper's third-order model of this cylinder: the design model of the controllers
+    /// (the SMC's nominal model, the Theorem 1 check) when a scenario states no other.
+    ///
+    /// Each parameter of eq. (1)–(4) is the same physical quantity of the same cylinder
+    /// (`docs/model.md`, "The design model of a two-chamber cylinder"): `ps = ps`, `p0 = pT`,
+    /// `A1`, `A2`, `βe`, `M`, `B`, `K`, `Cd`, `w` and `ρ` unchanged, and the chamber volumes at
+    /// the operating point, `V1 + A1 y*` and `V2 - A2 y*` with `y* = volume_freeze_position_m`
+    /// when the volumes are frozen and `y* = 0` (mid-stroke, where `cap_volume_m3` and
+    /// `rod_side_volume_m3` are stated) otherwise. The divergence bound is the half stroke.
+    /// What the third-order model has no term for (spool dynamics and stroke, leakage,
+    /// friction, end stops, cavitation) is left out.
+    pub fn design_model(&self) -> crate::PaperParamsSpec {
+        let y = if self.variable_volumes {
+            0.0
+        } else {
+            self.volume_freeze_position_m
+        };
+        crate::PaperParamsSpec {
+            supply_pressure_pa: self.supply_pressure_pa,
+            return_pressure_pa: self.tank_pressure_pa,
+            cap_area_m2: self.cap_area_m2,
+            rod_side_area_m2: self.rod_side_area_m2,
+            cap_volume_m3: self.cap_volume_m3 + self.cap_area_m2 * y,
+            rod_side_volume_m3: self.rod_side_volume_m3 - self.rod_side_area_m2 * y,
+            bulk_modulus_pa: self.bulk_modulus_pa,
+            mass_kg: self.mass_kg,
+            viscous_damping_n_s_per_m: self.viscous_damping_n_s_per_m,
+            stiffness_n_per_m: self.stiffness_n_per_m,
+            discharge_coefficient: self.discharge_coefficient,
+            area_gradient_m: self.area_gradient_m,
+            oil_density_kg_per_m3: self.oil_density_kg_per_m3,
+            divergence_bound_m: self.stroke_m / 2.0,
+        }
+    }
+
     /// This spec with the factors of `s` applied (`coulomb_friction` scales both `Fc` and
     /// `Fs`; `leakage` both coefficients). Re-validate with [`TwoChamberParams::try_new`].
     #[must_use]

@@ -201,7 +201,7 @@ impl Scenario {
                 let model = self
                     .nominal_model()
                     .map_err(|source| ScenarioError::Param {
-                        section: "plant.paper".into(),
+                        section: self.plant.design_model_section().into(),
                         source,
                     })?;
                 let cfg = SmcConfig::try_new(
@@ -220,13 +220,14 @@ impl Scenario {
         })
     }
 
-    /// The SMC's nominal model: `[plant.paper]` (unscaled) at `pL = 0`, one set per direction,
-    /// with `ρ4` converted to controller units (`ρ4 * spool_m_per_unit`).
+    /// The SMC's nominal model: the design model ([`super::PlantSection::design_model`],
+    /// unscaled) at `pL = 0`, one set per direction, with `ρ4` converted to controller units
+    /// (`ρ4 * spool_m_per_unit`).
     ///
     /// # Errors
     /// The plant crate's [`vscpid_plant::ParamError`].
     pub fn nominal_model(&self) -> Result<NominalModel<f64>, vscpid_plant::ParamError> {
-        let model = PaperModel::new(PaperParams::try_new(self.plant.paper)?);
+        let model = PaperModel::new(PaperParams::try_new(self.plant.design_model().0)?);
         let k = self.controller.output_unit.spool_m_per_unit();
         let rho = |spool: f64| model.rho(&model.coefficients(0.0, spool), k);
         // Kc ∝ |xv|: evaluated at (practically) zero spool opening, the linearisation about the
@@ -306,7 +307,7 @@ impl Scenario {
         };
         Ok(match self.plant.model {
             PlantModelKind::Paper => {
-                let params = PaperParams::try_new(self.plant.paper.scaled(&u))
+                let params = PaperParams::try_new(self.plant.paper_spec().scaled(&u))
                     .map_err(|e| param("uncertainty (scaled plant.paper)", e))?;
                 ScenarioPlants::Paper(vec![PlantPhase {
                     start_s: f64::NEG_INFINITY,

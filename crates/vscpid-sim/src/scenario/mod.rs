@@ -29,9 +29,9 @@ pub use load::{toml_error_line, MAX_SCENARIO_FILE_BYTES, REQUIRED_FILE_KEYS};
 pub use prepared::{PreparedScenario, ScenarioSimulation};
 pub use run::{run_all, run_scenario, run_scenario_with_metrics};
 pub use schema::{
-    AntiWindupKind, ControllerSection, ControllerSpec, DerivativeKind, MetricsSection, OutputUnit,
-    PidSpec, PlantModelKind, PlantSection, SampleMode, SampleSpec, Scenario, SmcSpec,
-    SwitchingKind, VsSpec,
+    AntiWindupKind, ControllerSection, ControllerSpec, DerivativeKind, DesignModelSource,
+    MetricsSection, OutputUnit, PidSpec, PlantModelKind, PlantSection, SampleMode, SampleSpec,
+    Scenario, SmcSpec, SwitchingKind, VsSpec,
 };
 pub use summary::RunSummary;
 pub use validate::file_stem;

@@ -159,15 +159,179 @@ pub enum PlantModelKind {
 }
 
 /// `[plant]` with `[plant.paper]` and `[plant.twochamber]`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+///
+/// One cylinder: the controllers' design model (the paper's third-order model of the SMC's
+/// nominal model and the Theorem 1 check) is the true plant's own, see
+/// [`PlantSection::design_model`]. With `model = "twochamber"`, a `[plant.paper]` table is a
+/// design model that differs from the plant on purpose (a robustness study).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(from = "PlantSectionToml")]
 pub struct PlantSection {
     /// `"paper"` or `"twochamber"`.
     pub model: PlantModelKind,
-    /// Parameters of the paper model; also the SMC's nominal model whatever the true plant.
-    pub paper: PaperParamsSpec,
+    /// `[plant.paper]`: the paper model's parameters. With `model = "paper"` the true plant
+    /// (eq. (23) when the table is absent; always `Some` once parsed); with
+    /// `model = "twochamber"` an explicit design model, `None` to derive it from the cylinder.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paper: Option<PaperParamsSpec>,
     /// Parameters of the two-chamber model.
     pub twochamber: TwoChamberSpec,
+}
+
+impl Default for PlantSection {
+    /// The paper model with eq. (23).
+    fn default() -> Self {
+        Self {
+            model: PlantModelKind::Paper,
+            paper: Some(PaperParamsSpec::default()),
+            twochamber: TwoChamberSpec::default(),
+        }
+    }
+}
+
+/// `[plant]` as read: an absent `[plant.paper]` is `None` whatever the model.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct PlantSectionToml {
+    model: PlantModelKind,
+    #[serde(default)]
+    paper: Option<PaperParamsSpec>,
+    twochamber: TwoChamberSpec,
+}
+
+impl Default for PlantSectionToml {
+    fn default() -> Self {
+        Self {
+            model: PlantModelKind::Paper,
+            paper: None,
+            twochamber: TwoChamberSpec::default(),
+        }
+    }
+}
+
+impl From<PlantSectionToml> for PlantSection {
+    fn from(t: PlantSectionToml) -> Self {
+        let paper = match t.model {
+            PlantModelKind::Paper => Some(t.paper.unwrap_or_default()),
+            PlantModelKind::Twochamber => t.paper,
+        };
+        Self {
+            model: t.model,
+            paper,
+            twochamber: t.twochamber,
+        }
+    }
+}
+
+/// Where a scenario's design model comes from ([`PlantSection::design_model`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum DesignModelSource {
+    /// The true plant is the paper model: the design model is that plant (`[plant.paper]`).
+    PaperPlant,
+    /// Derived from `[plant.twochamber]` ([`TwoChamberSpec::design_model`]).
+    DerivedFromTwoChamber,
+    /// `[plant.paper]` stated beside a two-chamber plant: a design model that differs from it.
+    Explicit,
+}
+
+impl DesignModelSource {
+    /// One line for reports: where the design model's parameters come from.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::PaperPlant => "the plant itself ([plant.paper], the paper's model)",
+            Self::DerivedFromTwoChamber => {
+                "derived from the two-chamber cylinder ([plant.twochamber])"
+            }
+            Self::Explicit => {
+                "[plant.paper], stated apart from the two-chamber plant ([plant.twochamber])"
+            }
+        }
+    }
+}
+
+impl PlantSection {
+    /// The paper model's parameters of `[plant.paper]` (eq. (23) when absent).
+    pub fn paper_spec(&self) -> PaperParamsSpec {
+        self.paper.unwrap_or_default()
+    }
+
+    /// `[plant.paper]` to edit, created with eq. (23) when absent (with `model = "twochamber"`
+    /// that makes the design model explicit).
+    pub fn paper_mut(&mut self) -> &mut PaperParamsSpec {
+        self.paper.get_or_insert_with(PaperParamsSpec::default)
+    }
+
+    /// The controllers' design model (unscaled by `[uncertainty]`) and where it comes from:
+    /// the paper plant itself, the two-chamber cylinder's own third-order model, or an
+    /// explicit `[plant.paper]` beside a two-chamber plant.
+    pub fn design_model(&self) -> (PaperParamsSpec, DesignModelSource) {
+        match (self.model, self.paper) {
+            (PlantModelKind::Paper, p) => (p.unwrap_or_default(), DesignModelSource::PaperPlant),
+            (PlantModelKind::Twochamber, None) => (
+                self.twochamber.design_model(),
+                DesignModelSource::DerivedFromTwoChamber,
+            ),
+            (PlantModelKind::Twochamber, Some(p)) => (p, DesignModelSource::Explicit),
+        }
+    }
+
+    /// The design model as text for reports: where it comes from and its parameters; when it
+    /// is stated apart from a two-chamber plant, every parameter that differs from the
+    /// cylinder's own design model beside it (`design` vs. `plant`).
+    pub fn design_model_text(&self) -> String {
+        let (d, source) = self.design_model();
+        let own = self.twochamber.design_model();
+        let rows = |p: &PaperParamsSpec| {
+            [
+                ("supply_pressure_pa", p.supply_pressure_pa),
+                ("return_pressure_pa", p.return_pressure_pa),
+                ("cap_area_m2", p.cap_area_m2),
+                ("rod_side_area_m2", p.rod_side_area_m2),
+                ("cap_volume_m3", p.cap_volume_m3),
+                ("rod_side_volume_m3", p.rod_side_volume_m3),
+                ("bulk_modulus_pa", p.bulk_modulus_pa),
+                ("mass_kg", p.mass_kg),
+                ("viscous_damping_n_s_per_m", p.viscous_damping_n_s_per_m),
+                ("stiffness_n_per_m", p.stiffness_n_per_m),
+                ("discharge_coefficient", p.discharge_coefficient),
+                ("area_gradient_m", p.area_gradient_m),
+                ("oil_density_kg_per_m3", p.oil_density_kg_per_m3),
+            ]
+        };
+        let mut text = format!(
+            "design model: {}
+",
+            source.describe()
+        );
+        if source == DesignModelSource::Explicit {
+            let mut differ = false;
+            for ((key, a), (_, b)) in rows(&d).into_iter().zip(rows(&own)) {
+                if a != b {
+                    differ = true;
+                    text.push_str(&format!("  {key}: design {a:e}, plant {b:e}\n"));
+                }
+            }
+            if !differ {
+                text.push_str("  (equal to the cylinder's own design model)\n");
+            }
+        } else {
+            let list: Vec<String> = rows(&d)
+                .iter()
+                .map(|(k, v)| format!("{k} = {v:e}"))
+                .collect();
+            text.push_str(&format!("  {}\n", list.join(", ")));
+        }
+        text
+    }
+
+    /// The section that states the design model, for error messages.
+    pub fn design_model_section(&self) -> &'static str {
+        match self.design_model().1 {
+            DesignModelSource::DerivedFromTwoChamber => "plant.twochamber (its design model)",
+            _ => "plant.paper",
+        }
+    }
 }
 
 /// `[controller]`: settings shared by every law.

@@ -150,13 +150,17 @@ impl Scenario {
         finite("initial_position_m", self.initial_position_m)?;
         self.sample.validate(d)?;
         let r = self.sample.rate_hz;
-        PaperParams::try_new(self.plant.paper).map_err(|source| ScenarioError::Param {
-            section: "plant.paper".into(),
-            source,
-        })?;
+        // The design model is checked after the cylinder it may be derived from, so that an
+        // invalid cylinder is reported under its own keys.
         TwoChamberParams::try_new(self.plant.twochamber).map_err(|source| {
             ScenarioError::Param {
                 section: "plant.twochamber".into(),
+                source,
+            }
+        })?;
+        PaperParams::try_new(self.plant.design_model().0).map_err(|source| {
+            ScenarioError::Param {
+                section: self.plant.design_model_section().into(),
                 source,
             }
         })?;
@@ -165,7 +169,7 @@ impl Scenario {
         let y0 = self.initial_position_m;
         let (bound, allowed) = match self.plant.model {
             PlantModelKind::Paper => (
-                self.plant.paper.divergence_bound_m,
+                self.plant.paper_spec().divergence_bound_m,
                 "|y0| <= plant.paper.divergence_bound_m",
             ),
             PlantModelKind::Twochamber => (
@@ -184,7 +188,7 @@ impl Scenario {
         validate_uncertainty(u)?;
         match self.plant.model {
             PlantModelKind::Paper => {
-                PaperParams::try_new(self.plant.paper.scaled(u)).map_err(|source| {
+                PaperParams::try_new(self.plant.paper_spec().scaled(u)).map_err(|source| {
                     ScenarioError::Param {
                         section: "uncertainty (scaled plant.paper)".into(),
                         source,
