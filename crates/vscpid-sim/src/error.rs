@@ -61,6 +61,17 @@ pub enum ScenarioError {
         /// The keys the table has, comma-separated.
         allowed: String,
     },
+    /// Two keys that cannot go together, or a key without the one it needs (a datasheet key
+    /// beside the raw key it determines, a rated flow without its pressure drop).
+    #[error("{key} and {other}: {reason}")]
+    KeyConflict {
+        /// The key path of the key at fault.
+        key: String,
+        /// The key path of the other key.
+        other: String,
+        /// Why, and what to give instead.
+        reason: String,
+    },
     /// A value of the scenario itself is out of range.
     #[error("{path} = {value} is out of range (allowed: {allowed})")]
     Invalid {

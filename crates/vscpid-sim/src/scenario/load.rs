@@ -71,11 +71,7 @@ impl Scenario {
     /// # Errors
     /// As [`Scenario::from_toml_str`].
     pub fn from_toml_str_in(text: &str, base_dir: Option<&Path>) -> Result<Self, ScenarioError> {
-        let mut scenario: Self = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| toml_error(text, &e))?;
-        check_known_keys(&table, &scenario)?;
+        let (mut scenario, _) = parse(text)?;
         scenario.base_dir = base_dir.map(Path::to_path_buf);
         scenario.validate()?;
         Ok(scenario)
@@ -89,10 +85,7 @@ impl Scenario {
     /// of [`REQUIRED_FILE_KEYS`]; otherwise as [`Scenario::from_toml_str`].
     pub fn from_toml_file(path: &Path) -> Result<Self, ScenarioError> {
         let text = read_bounded(path)?;
-        let mut scenario: Self = toml::from_str(&text).map_err(|e| toml_error(&text, &e))?;
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| toml_error(&text, &e))?;
+        let (mut scenario, table) = parse(&text)?;
         if let Some(missing) = REQUIRED_FILE_KEYS.iter().find(|k| !table.contains_key(**k)) {
             return Err(ScenarioError::Parse(format!(
                 "{}: missing key `{missing}` (a scenario file states `{}` at its top level)",
@@ -100,7 +93,6 @@ impl Scenario {
                 REQUIRED_FILE_KEYS.join("` and `")
             )));
         }
-        check_known_keys(&table, &scenario)?;
         scenario.base_dir = path.parent().map(Path::to_path_buf);
         scenario.validate()?;
         Ok(scenario)
@@ -111,6 +103,53 @@ impl Scenario {
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# serialisation failed: {e}\n"))
     }
+}
+
+/// Parses `text` (not yet validated) with the datasheet keys of `[plant.twochamber]` read into
+/// their raw values, and rejects unknown keys; also returns the table as written.
+fn parse(text: &str) -> Result<(Scenario, toml::Table), ScenarioError> {
+    let written: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| toml_error(text, &e))?;
+    let mut table = written.clone();
+    let Some(datasheet) = super::datasheet::take(&mut table)? else {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| toml_error(text, &e))?;
+        check_known_keys(&written, &scenario)?;
+        return Ok((scenario, written));
+    };
+    // The text without the datasheet keys, every other key on its own line and column (so
+    // that an error elsewhere names its line); the table itself when that cannot be had.
+    let blanked = without_datasheet_keys(text);
+    let mut scenario: Scenario = match blanked {
+        Some(b) if b.parse::<toml::Table>().is_ok_and(|t| t == table) => {
+            toml::from_str(&b).map_err(|e| toml_error(&b, &e))?
+        }
+        _ => toml::Value::Table(table.clone())
+            .try_into()
+            .map_err(|e| toml_error(text, &e))?,
+    };
+    check_known_keys(&table, &scenario)?;
+    datasheet.apply(&mut scenario.plant.twochamber);
+    Ok((scenario, written))
+}
+
+/// `text` with each datasheet key of `[plant.twochamber]` and its value overwritten by spaces.
+fn without_datasheet_keys(text: &str) -> Option<String> {
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    let two = doc.get("plant")?.get("twochamber")?.as_table_like()?;
+    let mut bytes = text.as_bytes().to_vec();
+    for (key, _) in super::datasheet::DATASHEET_KEYS {
+        let Some((k, item)) = two.get_key_value(key) else {
+            continue;
+        };
+        let (start, end) = (k.span()?.start, item.span()?.end);
+        for b in bytes.get_mut(start..end)? {
+            if *b != b'\n' {
+                *b = b' ';
+            }
+        }
+    }
+    String::from_utf8(bytes).ok()
 }
 
 /// Rejects every key of `input` that the parsed scenario does not have. Serde's

@@ -14,6 +14,7 @@
 mod build;
 mod builtins;
 mod convergence;
+pub mod datasheet;
 mod keys;
 mod load;
 mod prepared;

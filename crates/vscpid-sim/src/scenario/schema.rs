@@ -223,6 +223,19 @@ impl From<PlantSectionToml> for PlantSection {
     }
 }
 
+/// `v` with six significant digits in exponent form, trailing zeros dropped (`3.11725e-3`,
+/// `2e7`).
+fn sig(v: f64) -> String {
+    let text = format!("{v:.5e}");
+    match text.split_once('e') {
+        Some((mantissa, exp)) if mantissa.contains('.') => {
+            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{exp}")
+        }
+        _ => text,
+    }
+}
+
 /// Where a scenario's design model comes from ([`PlantSection::design_model`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
@@ -309,18 +322,16 @@ impl PlantSection {
             for ((key, a), (_, b)) in rows(&d).into_iter().zip(rows(&own)) {
                 if a != b {
                     differ = true;
-                    text.push_str(&format!("  {key}: design {a:e}, plant {b:e}\n"));
+                    text.push_str(&format!("  {key}: design {}, plant {}\n", sig(a), sig(b)));
                 }
             }
             if !differ {
                 text.push_str("  (equal to the cylinder's own design model)\n");
             }
         } else {
-            let list: Vec<String> = rows(&d)
-                .iter()
-                .map(|(k, v)| format!("{k} = {v:e}"))
-                .collect();
-            text.push_str(&format!("  {}\n", list.join(", ")));
+            for (key, v) in rows(&d) {
+                text.push_str(&format!("  {key} = {}\n", sig(v)));
+            }
         }
         text
     }
