@@ -133,6 +133,31 @@ def test_the_message_is_the_clis(cli, tmp_path, text, needle):
     assert needle in p.stderr
 
 
+def test_datasheet_keys_go_through_the_scenario_parser():
+    # The 63/36 mm x 400 mm cylinder with a 40 L/min valve rated at 70 bar over the valve.
+    two = {
+        "bore_diameter_m": 0.063,
+        "rod_diameter_m": 0.036,
+        "stroke_m": 0.4,
+        "cap_dead_volume_m3": 5e-5,
+        "rod_side_dead_volume_m3": 5e-5,
+        "valve_rated_flow_l_per_min": 40.0,
+        "valve_rated_pressure_drop_total_pa": 7e6,
+    }
+    s = vscpid.Scenario.from_dict({"plant": {"model": "twochamber", "twochamber": two}})
+    t = s.to_dict()["plant"]["twochamber"]
+    assert "bore_diameter_m" not in t
+    # Hand values: pi 0.063^2/4, pi (0.063^2 - 0.036^2)/4, V01 + A1 L/2, 40 L/min at 35 bar/land.
+    assert t["cap_area_m2"] == pytest.approx(3.1172e-3, rel=1e-4)
+    assert t["rod_side_area_m2"] == pytest.approx(2.0994e-3, rel=1e-4)
+    assert t["cap_volume_m3"] == pytest.approx(6.7345e-4, rel=1e-4)
+    assert t["area_gradient_m"] == pytest.approx(5.994e-3, rel=2e-4)
+    with pytest.raises(ValueError, match="plant.twochamber.bore_diameter_m and plant.twochamber.cap_area_m2"):
+        vscpid.Scenario.from_dict(
+            {"plant": {"model": "twochamber", "twochamber": two | {"cap_area_m2": 3e-3}}}
+        )
+
+
 def test_from_dict_rejects_values_toml_cannot_hold():
     with pytest.raises(ValueError):
         vscpid.Scenario.from_dict({"duration_s": None})

@@ -102,6 +102,37 @@ fn scenario_lists_and_prints_complete_toml() {
     assert!(text(&out.stderr).contains("paper-static"));
 }
 
+/// `--resolved FILE` prints the file with its datasheet keys as raw values, which reads back to
+/// the same scenario; a datasheet key beside its raw key fails naming both.
+#[test]
+fn scenario_resolved_prints_the_raw_values_of_datasheet_keys() {
+    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/datasheet-cylinder.toml");
+    let out = vscpid(&["scenario", "--resolved", example]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let resolved = text(&out.stdout);
+    assert!(!resolved.contains("bore_diameter_m"), "{resolved}");
+    assert!(resolved.contains("cap_area_m2 = 0.00311724"), "{resolved}");
+    assert!(resolved.contains("# design model: derived from the two-chamber cylinder"));
+    let back = vscpid_sim::Scenario::from_toml_str(&resolved).unwrap();
+    let original = vscpid_sim::Scenario::from_toml_file(std::path::Path::new(example)).unwrap();
+    assert_eq!(back.plant, original.plant);
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("both.toml");
+    std::fs::write(
+        &bad,
+        "name = \"both\"\nduration_s = 1.0\n[plant]\nmodel = \"twochamber\"\n\
+         [plant.twochamber]\nbore_diameter_m = 0.063\nrod_diameter_m = 0.036\ncap_area_m2 = 3e-3\n",
+    )
+    .unwrap();
+    let out = vscpid(&["scenario", "--resolved", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let e = text(&out.stderr);
+    assert!(
+        e.contains("plant.twochamber.bore_diameter_m") && e.contains("plant.twochamber.cap_area_m2"),
+        "{e}"
+    );
+}
+
 #[test]
 fn reproduce_writes_csvs_metrics_figures_and_verdicts() {
     let dir = tempfile::tempdir().unwrap();
