@@ -106,7 +106,10 @@ fn scenario_lists_and_prints_complete_toml() {
 /// the same scenario; a datasheet key beside its raw key fails naming both.
 #[test]
 fn scenario_resolved_prints_the_raw_values_of_datasheet_keys() {
-    let example = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/datasheet-cylinder.toml");
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/datasheet-cylinder.toml"
+    );
     let out = vscpid(&["scenario", "--resolved", example]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let resolved = text(&out.stdout);
@@ -128,9 +131,48 @@ fn scenario_resolved_prints_the_raw_values_of_datasheet_keys() {
     assert!(!out.status.success());
     let e = text(&out.stderr);
     assert!(
-        e.contains("plant.twochamber.bore_diameter_m") && e.contains("plant.twochamber.cap_area_m2"),
+        e.contains("plant.twochamber.bore_diameter_m")
+            && e.contains("plant.twochamber.cap_area_m2"),
         "{e}"
     );
+}
+
+/// A file whose every controller diverges writes its outputs (they say why) and exits
+/// non-zero; with one controller that completes it exits 0.
+#[test]
+fn run_exits_non_zero_when_every_controller_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let diverging = "[[controllers]]\nkind = \"pid\"\nname = \"A\"\nkp = 1.0e6\nkd = 0.0\n\
+                     [[controllers]]\nkind = \"pid\"\nname = \"B\"\nkp = 2.0e6\nkd = 0.0\n";
+    let head = "name = \"diverge\"\nduration_s = 0.2\n[sample]\nrate_hz = 1000.0\n";
+    for (file, extra, ok) in [
+        ("all.toml", "", false),
+        (
+            "one.toml",
+            "[[controllers]]\nkind = \"pid\"\nname = \"C\"\n",
+            true,
+        ),
+    ] {
+        let path = dir.path().join(file);
+        std::fs::write(&path, format!("{head}{diverging}{extra}")).unwrap();
+        let out_dir = dir.path().join(format!("out-{file}"));
+        let out = vscpid(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.success(), ok, "{file}: {}", text(&out.stderr));
+        let metrics = std::fs::read_to_string(out_dir.join("metrics.csv")).unwrap();
+        assert_eq!(metrics.matches(",failed: diverged").count(), 2, "{metrics}");
+        if !ok {
+            assert!(
+                text(&out.stderr).contains("every controller of"),
+                "{}",
+                text(&out.stderr)
+            );
+        }
+    }
 }
 
 #[test]

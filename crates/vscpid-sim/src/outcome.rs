@@ -102,6 +102,20 @@ pub enum RunOutcome {
 }
 
 impl RunOutcome {
+    /// The exit rule of `vscpid run`, `reproduce` and `montecarlo`: a set of runs fails as a
+    /// whole (the command exits non-zero, after writing its outputs) when it has runs and every
+    /// one of them failed; one completed run makes it succeed, its failed runs reported beside.
+    pub fn all_failed<'a>(outcomes: impl IntoIterator<Item = &'a RunOutcome>) -> bool {
+        let mut any = false;
+        for o in outcomes {
+            if !o.is_failed() {
+                return false;
+            }
+            any = true;
+        }
+        any
+    }
+
     /// Whether the run failed.
     pub fn is_failed(&self) -> bool {
         matches!(self, RunOutcome::Failed { .. })

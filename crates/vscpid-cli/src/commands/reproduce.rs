@@ -263,7 +263,15 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         "{h} holds, {p} partly, {n} does not hold; wrote {}\n",
         out.display()
     );
-    crate::stdout::write_then_finish(&text, folder)
+    let all_failed = vscpid_sim::RunOutcome::all_failed(rep.runs.iter().map(|r| &r.outcome));
+    crate::stdout::write_then_finish(&text, folder)?;
+    if all_failed {
+        anyhow::bail!(
+            "every run of the reproduction failed (the outputs in {} say why)",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// "How robust are these verdicts?": a pointer to `vscpid claims` and a quick map (the default

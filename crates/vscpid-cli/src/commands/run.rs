@@ -138,5 +138,14 @@ pub fn execute(ctx: &Context, args: &Args) -> Result<()> {
         text += &format!("{:>10}: {}\n", r.controller, r.status());
     }
     text += &format!("wrote {}\n", out.display());
-    crate::stdout::write_then_finish(&text, folder)
+    let all_failed = vscpid_sim::RunOutcome::all_failed(runs.iter().map(|r| &r.outcome));
+    crate::stdout::write_then_finish(&text, folder)?;
+    if all_failed {
+        anyhow::bail!(
+            "every controller of {} failed (the outputs in {} say why)",
+            args.scenario.display(),
+            out.display()
+        );
+    }
+    Ok(())
 }
