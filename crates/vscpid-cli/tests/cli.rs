@@ -149,7 +149,7 @@ fn run_exits_non_zero_when_every_controller_fails() {
         ("all.toml", "", false),
         (
             "one.toml",
-            "[[controllers]]\nkind = \"pid\"\nname = \"C\"\n",
+            "[[controllers]]\nkind = \"pid\"\nname = \"C\"\nkp = 100.0\nkd = 0.0\n",
             true,
         ),
     ] {
