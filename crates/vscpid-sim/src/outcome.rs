@@ -102,6 +102,20 @@ pub enum RunOutcome {
 }
 
 impl RunOutcome {
+    /// The exit rule of `vscpid run`, `reproduce` and `montecarlo`: a set of runs fails as a
+    /// whole (the command exits non-zero, after writing its outputs) when it has runs and every
+    /// one of them failed; one completed run makes it succeed, its failed runs reported beside.
+    pub fn all_failed<'a>(outcomes: impl IntoIterator<Item = &'a RunOutcome>) -> bool {
+        let mut any = false;
+        for o in outcomes {
+            if !o.is_failed() {
+                return false;
+            }
+            any = true;
+        }
+        any
+    }
+
     /// Whether the run failed.
     pub fn is_failed(&self) -> bool {
         matches!(self, RunOutcome::Failed { .. })
@@ -187,7 +201,7 @@ impl PositionBound {
                 }
             }
             PlantModelKind::Paper => {
-                let b = scenario.plant.paper.divergence_bound_m;
+                let b = scenario.plant.paper_spec().divergence_bound_m;
                 Self {
                     limit_m: b,
                     model: PlantModelKind::Paper,
@@ -454,7 +468,7 @@ mod tests {
         // The paper model's bound does not follow the two-chamber stroke.
         s.plant.twochamber.stroke_m = 0.02;
         assert_eq!(PositionBound::of(&s).limit_m, 0.1);
-        s.plant.paper.divergence_bound_m = 0.5;
+        s.plant.paper_mut().divergence_bound_m = 0.5;
         assert_eq!(PositionBound::of(&s).limit_m, 0.5);
     }
 

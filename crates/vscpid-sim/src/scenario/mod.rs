@@ -15,6 +15,7 @@
 mod build;
 mod builtins;
 mod convergence;
+pub mod datasheet;
 mod keys;
 mod load;
 mod plausibility;
@@ -32,9 +33,9 @@ pub use plausibility::plausibility_warnings;
 pub use prepared::{PreparedScenario, ScenarioSimulation};
 pub use run::{run_all, run_scenario, run_scenario_with_metrics};
 pub use schema::{
-    AntiWindupKind, ControllerSection, ControllerSpec, DerivativeKind, MetricsSection, OutputUnit,
-    PidSpec, PlantModelKind, PlantSection, SampleMode, SampleSpec, Scenario, SmcSpec,
-    SwitchingKind, VsSpec,
+    AntiWindupKind, ControllerSection, ControllerSpec, DerivativeKind, DesignModelSource,
+    MetricsSection, OutputUnit, PidSpec, PlantModelKind, PlantSection, SampleMode, SampleSpec,
+    Scenario, SmcSpec, SwitchingKind, VsSpec,
 };
 pub use summary::RunSummary;
 pub use validate::file_stem;
