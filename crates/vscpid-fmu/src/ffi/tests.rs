@@ -325,7 +325,8 @@ fn freed_and_foreign_states_are_errors_that_put_the_instance_in_the_error_state(
 fn every_rejected_call_enters_the_error_state_where_only_reset_free_state_and_gets_work() {
     let config = plant_config();
     let (_tmp, uri, guid) = resources(&config);
-    let rejected: [(&str, fn(Fmi2Component) -> Fmi2Status); 8] = [
+    type Call = fn(Fmi2Component) -> Fmi2Status;
+    let rejected: [(&str, Call); 8] = [
         ("null array", |c| {
             // SAFETY: null arrays with n = 1 are what is under test (checked).
             unsafe { fmi2GetReal(c, std::ptr::null(), 1, std::ptr::null_mut()) }
