@@ -109,5 +109,6 @@ def test_bad_states_and_intervals():
         p.step([0, 0, 0], -1e-3, 0.0)
     with pytest.raises(ValueError, match="substeps"):
         p.step([0, 0, 0], 1e-3, 0.0, substeps=0)
-    with pytest.raises(RuntimeError, match="not finite"):
+    # A non-finite state is the caller's input: a ValueError naming the component.
+    with pytest.raises(ValueError, match=r"`x\[0\]` = inf: must be a finite number"):
         p.step([math.inf, 0, 0], 1e-3, 0.0)
