@@ -459,7 +459,7 @@ pub fn valve_figure(
         PlantModelKind::Paper => plot::ValveLimits {
             spool_stroke_m: None,
             pressure_floor_pa: None,
-            supply_pressure_pa: scenario.plant.paper.supply_pressure_pa,
+            supply_pressure_pa: scenario.plant.paper_spec().supply_pressure_pa,
         },
     };
     let caption = format!(

@@ -109,7 +109,7 @@ pub fn plausibility_warnings(s: &Scenario) -> Vec<String> {
     };
     match s.plant.model {
         PlantModelKind::Paper => {
-            let p = &s.plant.paper;
+            let p = &s.plant.paper_spec();
             add(
                 "paper",
                 "supply_pressure_pa",
@@ -177,7 +177,7 @@ mod tests {
         );
         // No unit explains it: the range alone.
         s = crate::builtin("paper-dynamic").unwrap();
-        s.plant.paper.mass_kg = 1e12;
+        s.plant.paper_mut().mass_kg = 1e12;
         assert_eq!(
             plausibility_warnings(&s),
             ["plant.paper.mass_kg = 1e12 kg is far outside 0.001 to 1e6 kg"]
