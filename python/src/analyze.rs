@@ -85,8 +85,9 @@ pub fn analyze_scenario<'py>(
         phase_margin_deg,
         convergence,
     };
-    let a =
-        crate::interrupt::run_detached(py, move || analyze(&s, &options))?.map_err(value_error)?;
+    // The analysis runs for seconds (its convergence check reruns the scenario twice); Ctrl-C
+    // is raised when it returns.
+    let a = crate::interrupt::run(py, |_| analyze(&s, &options))?.map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("scenario", &a.scenario)?;
     d.set_item("plant", a.plant)?;
