@@ -97,8 +97,8 @@ fn two_concurrent_runs_into_one_folder_one_wins_the_other_is_refused() {
         .collect();
     present.sort();
     assert_eq!(listed, present, "{manifest}");
-    // One run's files: three controllers' CSVs, the metrics, three figures, two reports.
-    assert_eq!(present.len(), 9, "{present:?}");
+    // One run's files: three controllers' CSVs, the metrics, four figures, two reports.
+    assert_eq!(present.len(), 10, "{present:?}");
     for f in &present {
         assert!(!f.starts_with(".vscpid-tmp-"), "temporary left: {f}");
         assert!(

@@ -158,6 +158,66 @@ impl Reference {
         }
     }
 
+    /// The lowest and highest position the reference takes over `[0, duration_s]`, exactly: a
+    /// step's two levels, a smooth step's end values, a sinusoid's crests inside the window, a
+    /// table's spline at its knots and at the zeros of its velocity inside each interval.
+    pub fn position_range(&self, duration_s: f64) -> (f64, f64) {
+        let span = |a: f64, b: f64| (a.min(b), a.max(b));
+        match self {
+            Self::Constant { position_m } => (*position_m, *position_m),
+            Self::Step {
+                time_s,
+                initial_m,
+                height_m,
+            } => {
+                if *time_s <= duration_s {
+                    span(*initial_m, initial_m + height_m)
+                } else {
+                    (*initial_m, *initial_m)
+                }
+            }
+            // The quintic is monotone from its start to its end value.
+            Self::SmoothStep { initial_m, .. } => {
+                span(*initial_m, self.sample(duration_s).position_m)
+            }
+            Self::Sinusoid {
+                offset_m,
+                amplitude_m,
+                frequency_hz,
+                phase_rad,
+            } => {
+                let a = amplitude_m.abs();
+                if *frequency_hz * duration_s >= 1.0 {
+                    return (offset_m - a, offset_m + a);
+                }
+                let (mut lo, mut hi) = span(
+                    self.sample(0.0).position_m,
+                    self.sample(duration_s).position_m,
+                );
+                if *frequency_hz > 0.0 {
+                    // Crests where 2πft + φ = π/2 + kπ, for the k inside the window.
+                    let w = 2.0 * PI * frequency_hz;
+                    let k0 = ((phase_rad - 0.5 * PI) / PI).ceil();
+                    let mut k = k0;
+                    loop {
+                        let t = (0.5 * PI + k * PI - phase_rad) / w;
+                        if t > duration_s {
+                            break;
+                        }
+                        if t >= 0.0 {
+                            let y = self.sample(t).position_m;
+                            lo = lo.min(y);
+                            hi = hi.max(y);
+                        }
+                        k += 1.0;
+                    }
+                }
+                (lo, hi)
+            }
+            Self::Table(table) => table.position_range(duration_s),
+        }
+    }
+
     /// `(time_s, initial_m, final_m)` for step-like references (step, smooth step), for the
     /// step-response metrics; `None` otherwise.
     pub fn step_info(&self) -> Option<(f64, f64, f64)> {
@@ -338,6 +398,52 @@ impl TableReference {
             acceleration_m_s2,
             jerk_m_s3,
         }
+    }
+
+    /// The lowest and highest position of the spline over `[0, t_end_s]`: the values at both
+    /// ends, at the knots inside, and where the velocity (a quadratic in each interval) is zero.
+    pub fn position_range(&self, t_end_s: f64) -> (f64, f64) {
+        let (t, y, m) = (&self.time_s, &self.position_m, &self.second);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut take = |v: f64| {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        };
+        take(self.sample(0.0).position_m);
+        take(self.sample(t_end_s).position_m);
+        for i in 0..t.len() - 1 {
+            if t[i + 1] <= 0.0 {
+                continue;
+            }
+            if t[i] >= t_end_s {
+                break;
+            }
+            take(y[i]);
+            // v(b) = A b² + B b + C on b = (t - t[i]) / h in (0, 1).
+            let h = t[i + 1] - t[i];
+            let (m0, m1) = (m[i], m[i + 1]);
+            let a = 0.5 * h * (m1 - m0);
+            let b = h * m0;
+            let c = (y[i + 1] - y[i]) / h - h * (2.0 * m0 + m1) / 6.0;
+            let roots: [f64; 2] = if a == 0.0 {
+                [if b == 0.0 { f64::NAN } else { -c / b }, f64::NAN]
+            } else {
+                let d = b * b - 4.0 * a * c;
+                if d < 0.0 {
+                    [f64::NAN; 2]
+                } else {
+                    let r = d.sqrt();
+                    [(-b - r) / (2.0 * a), (-b + r) / (2.0 * a)]
+                }
+            };
+            for beta in roots {
+                let ts = t[i] + beta * h;
+                if beta > 0.0 && beta < 1.0 && ts > 0.0 && ts < t_end_s {
+                    take(self.sample(ts).position_m);
+                }
+            }
+        }
+        (lo, hi)
     }
 
     /// Number of rows.

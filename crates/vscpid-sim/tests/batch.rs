@@ -44,6 +44,8 @@ fn variant(j: usize, load_time_s: f64) -> Scenario {
         // A bound inside the reference's ±0.05 m: the run leaves it (a failed outcome with the
         // instant it first did).
         s.plant.paper_mut().divergence_bound_m = 0.03;
+        // Such a reference is refused unless allowed.
+        s.allow_out_of_stroke = true;
     }
     // PIDs with an integral in play (per-lane gains): conditional integration with the measured
     // rate (controller 0), and back-calculation with a filtered derivative (controller 3).

@@ -23,25 +23,21 @@ fn a_cancel_flag_stops_the_tuning_within_a_second() {
     let cancel = AtomicBool::new(false);
     let set_at = std::sync::Mutex::new(None::<Instant>);
     let evaluations = std::sync::atomic::AtomicUsize::new(0);
-    let r = std::thread::scope(|scope| {
-        scope.spawn(|| {
-            std::thread::sleep(Duration::from_millis(800));
-            *set_at.lock().unwrap() = Some(Instant::now());
-            cancel.store(true, Ordering::SeqCst);
-        });
-        tune_with_cancel(
-            &s,
-            &PlantSpread::Nominal,
-            &o,
-            None,
-            &|m| {
-                if m.starts_with("evaluation ") {
-                    evaluations.fetch_add(1, Ordering::Relaxed);
-                }
-            },
-            &cancel,
-        )
-    });
+    // The flag is set from the progress callback after the third evaluation: the same point
+    // of the search whatever the machine's speed (a search may also end early by converging).
+    let r = tune_with_cancel(
+        &s,
+        &PlantSpread::Nominal,
+        &o,
+        None,
+        &|m| {
+            if m.starts_with("evaluation ") && evaluations.fetch_add(1, Ordering::SeqCst) == 2 {
+                *set_at.lock().unwrap() = Some(Instant::now());
+                cancel.store(true, Ordering::SeqCst);
+            }
+        },
+        &cancel,
+    );
     let after = set_at.lock().unwrap().expect("the flag was set").elapsed();
     assert!(
         matches!(r, Err(TuneError::Cancelled)),
@@ -53,6 +49,6 @@ fn a_cancel_flag_stops_the_tuning_within_a_second() {
         "returned {after:?} after the flag"
     );
     let n = evaluations.load(Ordering::Relaxed);
-    assert!(n < 2000, "{n} evaluations: the search ran to its end");
+    assert!(n <= 4, "{n} evaluations: the search went on after the flag");
     assert_eq!(TuneError::Cancelled.to_string(), "the tuning was cancelled");
 }

@@ -69,6 +69,7 @@ fn builtin_static() -> Scenario {
             .into(),
         duration_s: 2.0,
         initial_position_m: 0.0,
+        allow_out_of_stroke: false,
         sample: SampleSpec::default(),
         plant: PlantSection::default(),
         uncertainty: ParameterScaling::default(),

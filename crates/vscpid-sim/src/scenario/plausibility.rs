@@ -6,7 +6,7 @@
 //! ```
 //! let mut s = vscpid_sim::builtin("paper-static").unwrap();
 //! assert!(vscpid_sim::scenario::plausibility_warnings(&s).is_empty());
-//! s.plant.paper.supply_pressure_pa = 200.0;
+//! s.plant.paper_mut().supply_pressure_pa = 200.0;
 //! let w = vscpid_sim::scenario::plausibility_warnings(&s);
 //! assert_eq!(
 //!     w,
@@ -101,7 +101,8 @@ fn check(key: &str, value: f64, range: &Range) -> Option<String> {
 }
 
 /// Warnings for the plant's values far outside the engineering range, each naming the key,
-/// the value, the range and the likely unit slip; empty for a plausible plant.
+/// the value, the range and the likely unit slip, and (with `allow_out_of_stroke = true`) a
+/// reference that leaves the stroke; empty for a plausible scenario.
 pub fn plausibility_warnings(s: &Scenario) -> Vec<String> {
     let mut checks: Vec<(String, f64, &Range)> = Vec::new();
     let mut add = |section: &str, key: &str, value: f64, range: &'static Range| {
@@ -146,10 +147,21 @@ pub fn plausibility_warnings(s: &Scenario) -> Vec<String> {
             add("twochamber", "spool_stroke_m", p.spool_stroke_m, &SPOOL);
         }
     }
-    checks
+    let mut warnings: Vec<String> = checks
         .into_iter()
         .filter_map(|(key, value, range)| check(&key, value, range))
-        .collect()
+        .collect();
+    // A reference outside the stroke is refused unless allowed; allowed, it is said.
+    if s.allow_out_of_stroke {
+        if let Some((value, allowed)) = s.build_reference().ok().and_then(|r| s.out_of_stroke(&r)) {
+            let allowed = allowed.split(';').next().unwrap_or_default();
+            warnings.push(format!(
+                "reference: {value} leaves the stroke ({allowed}); it runs because \
+                 allow_out_of_stroke = true, and the piston will sit in its stops"
+            ));
+        }
+    }
+    warnings
 }
 
 #[cfg(test)]

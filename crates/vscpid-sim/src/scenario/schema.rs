@@ -29,6 +29,11 @@ pub struct Scenario {
     pub duration_s: f64,
     /// Initial piston position (m), the plant starts at rest there.
     pub initial_position_m: f64,
+    /// Whether a reference that leaves the stroke (the two-chamber plant's `|x| <= stroke_m / 2`,
+    /// the paper model's `divergence_bound_m`) may run; default `false`: such a scenario is
+    /// refused, since its runs would end in the stops or "diverge" by construction.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub allow_out_of_stroke: bool,
     /// Controller sampling.
     pub sample: SampleSpec,
     /// The true plant.

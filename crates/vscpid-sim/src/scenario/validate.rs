@@ -140,6 +140,44 @@ impl Scenario {
         self.validated_parts().map(|_| ())
     }
 
+    /// The half-stroke the piston may travel from mid-stroke and the key that sets it: the
+    /// two-chamber plant's `stroke_m / 2`, the paper model's `divergence_bound_m`.
+    pub fn stroke_bound(&self) -> (f64, &'static str) {
+        match self.plant.model {
+            PlantModelKind::Paper => (
+                self.plant.paper_spec().divergence_bound_m,
+                "plant.paper.divergence_bound_m",
+            ),
+            PlantModelKind::Twochamber => (
+                0.5 * self.plant.twochamber.stroke_m,
+                "plant.twochamber.stroke_m / 2",
+            ),
+        }
+    }
+
+    /// Where `reference` leaves the stroke over the run, as the value and the allowed range of
+    /// an error message (`None` inside it). Refused by validation unless
+    /// `allow_out_of_stroke = true`; the CLI prints it as a warning then.
+    pub fn out_of_stroke(&self, reference: &Reference) -> Option<(String, String)> {
+        let (bound, key) = self.stroke_bound();
+        let (lo, hi) = reference.position_range(self.duration_s);
+        if lo >= -bound && hi <= bound {
+            return None;
+        }
+        Some((
+            format!(
+                "a trajectory from {} m to {} m",
+                vscpid_output::suggest::short_num(lo),
+                vscpid_output::suggest::short_num(hi)
+            ),
+            format!(
+                "positions inside the stroke, |x| <= {key} = {} m; set allow_out_of_stroke = \
+                 true at the top of the scenario to run it anyway",
+                vscpid_output::suggest::short_num(bound)
+            ),
+        ))
+    }
+
     /// Validates and keeps what validation had to build: the reference (a CSV table is read
     /// once, here) and every controller.
     pub(crate) fn validated_parts(&self) -> Result<(Reference, Vec<ScenarioLaw>), ScenarioError> {
@@ -167,21 +205,12 @@ impl Scenario {
         // The start must lie inside the model's stroke: outside it a run is not "diverged", it
         // never was a cylinder.
         let y0 = self.initial_position_m;
-        let (bound, allowed) = match self.plant.model {
-            PlantModelKind::Paper => (
-                self.plant.paper_spec().divergence_bound_m,
-                "|y0| <= plant.paper.divergence_bound_m",
-            ),
-            PlantModelKind::Twochamber => (
-                0.5 * self.plant.twochamber.stroke_m,
-                "|y0| <= plant.twochamber.stroke_m / 2",
-            ),
-        };
+        let (bound, key) = self.stroke_bound();
         if y0.abs() > bound {
             return Err(invalid(
                 "initial_position_m",
                 y0,
-                &format!("{allowed} = {bound} m (inside the stroke)"),
+                &format!("|y0| <= {key} = {bound} m (inside the stroke)"),
             ));
         }
         let u = &self.uncertainty;
@@ -227,6 +256,15 @@ impl Scenario {
         }
         self.reference.validate_values(r)?;
         let reference = self.build_reference()?;
+        if !self.allow_out_of_stroke {
+            if let Some((value, allowed)) = self.out_of_stroke(&reference) {
+                return Err(ScenarioError::Invalid {
+                    path: "reference".into(),
+                    value,
+                    allowed,
+                });
+            }
+        }
         for (i, dist) in self.disturbance.iter().enumerate() {
             dist.validate_values(i)?;
             // A load the controller's sampling cannot resolve (aliased): rejected, as for the
