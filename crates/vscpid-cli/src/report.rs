@@ -12,9 +12,10 @@ use vscpid_paper::verdict::{ClaimOutcome, Verdict};
 pub enum Block {
     /// A heading of level 1..=4.
     Heading(u8, String),
-    /// A paragraph of plain text.
+    /// A paragraph of prose: plain text in which `` `…` `` is inline code and `**…**` bold
+    /// (see [`inline`]).
     Para(String),
-    /// A bulleted list.
+    /// A bulleted list of prose items (as [`Block::Para`]).
     List(Vec<String>),
     /// A table: header and rows of cells.
     Table {
@@ -60,8 +61,9 @@ impl Report {
     }
 
     /// Renders Markdown. The blocks hold plain text: it is escaped
-    /// ([`vscpid_output::escape::markdown`]), so names and messages show as written; a
-    /// preformatted block gets a fence its text cannot close.
+    /// ([`vscpid_output::escape::markdown`]), so names and messages show as written, except
+    /// the inline code and bold of prose ([`inline`]); a preformatted block gets a fence its
+    /// text cannot close.
     pub fn to_markdown(&self) -> String {
         use vscpid_output::escape::{markdown as md, markdown_fence};
         let mut out = format!("# {}\n\n", md(&self.title));
@@ -72,11 +74,11 @@ impl Report {
                     let _ = writeln!(out, "{hashes} {}\n", md(text));
                 }
                 Block::Para(text) => {
-                    let _ = writeln!(out, "{}\n", md(text));
+                    let _ = writeln!(out, "{}\n", prose_markdown(text));
                 }
                 Block::List(items) => {
                     for i in items {
-                        let _ = writeln!(out, "- {}", md(i));
+                        let _ = writeln!(out, "- {}", prose_markdown(i));
                     }
                     out.push('\n');
                 }
@@ -126,12 +128,12 @@ impl Report {
                     let _ = writeln!(out, "<h{l}>{}</h{l}>", escape(text));
                 }
                 Block::Para(text) => {
-                    let _ = writeln!(out, "<p>{}</p>", escape(text));
+                    let _ = writeln!(out, "<p>{}</p>", prose_html(text));
                 }
                 Block::List(items) => {
                     out.push_str("<ul>\n");
                     for i in items {
-                        let _ = writeln!(out, "<li>{}</li>", escape(i));
+                        let _ = writeln!(out, "<li>{}</li>", prose_html(i));
                     }
                     out.push_str("</ul>\n");
                 }
@@ -175,13 +177,87 @@ impl Report {
     }
 }
 
+/// A piece of prose text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Span<'a> {
+    /// Plain text.
+    Text(&'a str),
+    /// Inline code (a file, a key, a command).
+    Code(&'a str),
+    /// Bold text.
+    Strong(&'a str),
+}
+
+/// Splits prose into plain text, inline code (between single backticks) and bold (between
+/// `**`). A backtick or `**` without its closing partner is plain text; nothing nests.
+pub fn inline(text: &str) -> Vec<Span<'_>> {
+    let mut spans = Vec::new();
+    let mut rest = text;
+    let mut plain = 0;
+    while plain < rest.len() {
+        let tail = &rest[plain..];
+        let found = if let Some(body) = tail.strip_prefix("**") {
+            body.find("**")
+                .filter(|&n| n > 0)
+                .map(|n| (Span::Strong(&body[..n]), n + 4))
+        } else if let Some(body) = tail.strip_prefix('`') {
+            body.find('`')
+                .filter(|&n| n > 0)
+                .map(|n| (Span::Code(&body[..n]), n + 2))
+        } else {
+            None
+        };
+        match found {
+            Some((span, len)) => {
+                if plain > 0 {
+                    spans.push(Span::Text(&rest[..plain]));
+                }
+                spans.push(span);
+                rest = &rest[plain + len..];
+                plain = 0;
+            }
+            None => plain += tail.chars().next().map_or(1, char::len_utf8),
+        }
+    }
+    if !rest.is_empty() {
+        spans.push(Span::Text(rest));
+    }
+    spans
+}
+
+/// Prose as Markdown: text escaped, code as a code span (its text is shown literally by
+/// every renderer), bold as `**…**` around escaped text.
+fn prose_markdown(text: &str) -> String {
+    use vscpid_output::escape::markdown as md;
+    inline(text)
+        .into_iter()
+        .map(|s| match s {
+            Span::Text(t) => md(t),
+            Span::Code(c) => format!("`{}`", c.replace(['\n', '\r'], " ")),
+            Span::Strong(b) => format!("**{}**", md(b)),
+        })
+        .collect()
+}
+
+/// Prose as HTML: every part escaped, code in `<code>`, bold in `<strong>`.
+fn prose_html(text: &str) -> String {
+    inline(text)
+        .into_iter()
+        .map(|s| match s {
+            Span::Text(t) => escape(t),
+            Span::Code(c) => format!("<code>{}</code>", escape(c)),
+            Span::Strong(b) => format!("<strong>{}</strong>", escape(b)),
+        })
+        .collect()
+}
+
 const CSS: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;\
 color:#222;line-height:1.45}table{border-collapse:collapse;margin:1em 0;font-size:0.9em;\
 display:block;max-width:100%;overflow-x:auto}\
 th,td{border:1px solid #bbb;padding:0.25em 0.5em;text-align:right}th{background:#eee}\
 td:first-child,th:first-child{text-align:left}pre{background:#f6f6f6;padding:0.8em;\
 overflow-x:auto;font-size:0.85em}figure{margin:1.5em 0}figure svg{max-width:100%;height:auto}\
-figcaption{font-style:italic;color:#555}td.holds{background:#d7f5d7}\
+figcaption{font-style:italic;color:#555}code{background:#f0f0f0;padding:0 0.2em}td.holds{background:#d7f5d7}\
 td.partly{background:#fff3c4}td.doesnothold{background:#f8d4d4}";
 
 /// Colours verdict cells in the HTML tables.
@@ -330,6 +406,44 @@ mod tests {
         assert!(!html.contains("src="));
         assert!(!html.contains("href="));
         assert!(!html.contains("fig.svg"));
+    }
+
+    #[test]
+    fn prose_code_and_bold_render_as_markup_and_stay_escaped() {
+        assert_eq!(
+            inline("a `b` **c** `d"),
+            vec![
+                Span::Text("a "),
+                Span::Code("b"),
+                Span::Text(" "),
+                Span::Strong("c"),
+                Span::Text(" `d"),
+            ]
+        );
+        let mut r = Report::new("x");
+        r.push(Block::Para(
+            "Run `vscpid claims --out <DIR>` for **all & more**; a lone ` stays.".into(),
+        ));
+        r.push(Block::List(vec!["**Failed** `a|b`".into()]));
+        let html = r.to_html();
+        assert!(
+            html.contains(
+                "<p>Run <code>vscpid claims --out &lt;DIR&gt;</code> for \
+                 <strong>all &amp; more</strong>; a lone ` stays.</p>"
+            ),
+            "{html}"
+        );
+        assert!(html.contains("<li><strong>Failed</strong> <code>a|b</code></li>"));
+        let body = &html[html.find("<body>").unwrap()..];
+        assert!(!body.contains("**"), "{body}");
+        let md = r.to_markdown();
+        assert!(
+            md.contains(
+                "Run `vscpid claims --out <DIR>` for **all &amp; more**; a lone \\` stays."
+            ),
+            "{md}"
+        );
+        assert!(md.contains("- **Failed** `a|b`"));
     }
 
     #[test]
