@@ -31,6 +31,8 @@
 //! assert_eq!(all_claims(&stat, &stat).len(), 6);
 //! ```
 
+use vscpid_output::suggest::short_num;
+
 use crate::verdict::{
     better, show, Check, ClaimOutcome, ExperimentRuns, Law, RunMetrics, RunResult, Unit, Verdict,
 };
@@ -191,12 +193,44 @@ pub fn claim2(stat: &ExperimentRuns) -> ClaimOutcome {
         Law::Vspid,
         (2.0, 1.0),
     );
-    b.finish(
+    let mut outcome = b.finish(
         2,
         "Static: VSPID keeps a steady-state error",
         RULE2,
         &[Law::Vspid, Law::Vscpid],
-    )
+    );
+    for law in [Law::Vspid, Law::Vscpid] {
+        if let Some(note) = stat
+            .get(law)
+            .metrics()
+            .and_then(|m| wrong_way(law, m.steady_state_error_m, stat.setpoint_height_m))
+        {
+            outcome.notes.push(note);
+        }
+    }
+    outcome
+}
+
+/// The note for a run whose final position lies on the far side of its start from the step
+/// (e = y − x1d, so the piston moved `height + e`): its steady-state error is a drift the
+/// wrong way, larger than the step itself.
+fn wrong_way(law: Law, error_m: f64, height_m: f64) -> Option<String> {
+    let moved = height_m + error_m;
+    if !(moved.is_finite() && height_m != 0.0 && moved * height_m < 0.0) {
+        return None;
+    }
+    let mm = |x: f64| {
+        let sign = if x > 0.0 { "+" } else { "" };
+        format!("{sign}{} mm", short_num(x * 1e3))
+    };
+    Some(format!(
+        "{} drove the wrong way: it moved {} for a {} step (final error {}), so its \
+         steady-state error is a wrong-way drift, larger than the step itself",
+        law.label(),
+        mm(moved),
+        mm(height_m),
+        mm(error_m)
+    ))
 }
 
 /// Rule of claim 3.
@@ -456,6 +490,153 @@ mod tests {
         assert!(c.notes[0].contains("PID"));
         t.vscpid = RunResult::Failed("fault".into());
         assert_eq!(claim1(&t).verdict, Verdict::Partly);
+    }
+
+    /// Every run kind a check sentence can meet: a finite value needing rounding, a larger
+    /// one with a negative steady-state error, a time never reached, an undefined metric and a
+    /// failed run.
+    fn kinds() -> Vec<RunResult> {
+        let all = |v: f64| RunMetrics {
+            rmse_m: v,
+            settling_time_s: v,
+            steady_state_error_m: v,
+            disturbance_peak_error_m: v,
+            disturbance_recovery_time_s: v,
+            phase_lag: v,
+            reversal_roughness: v,
+            max_abs_error_extension_m: v,
+            max_abs_error_retraction_m: v,
+        };
+        let mut large = all(0.025);
+        large.steady_state_error_m = -0.025;
+        large.max_abs_error_retraction_m = 0.0123456;
+        vec![
+            RunResult::Ok(all(1.23456789e-3)),
+            RunResult::Ok(large),
+            RunResult::Ok(all(f64::INFINITY)),
+            RunResult::Ok(all(f64::NAN)),
+            RunResult::Failed("diverged at t = 0.3 s".into()),
+        ]
+    }
+
+    /// The sentence faults a reader trips over: a double negation ("never is not below"), an
+    /// empty slot, a non-number or a number with noise digits.
+    fn sentence_faults(text: &str) -> Vec<String> {
+        let mut faults = Vec::new();
+        let words: Vec<&str> = text
+            .split(|c: char| !c.is_alphanumeric() && c != '\'')
+            .collect();
+        let negations = words
+            .iter()
+            .filter(|w| matches!(w.to_lowercase().as_str(), "not" | "never" | "no" | "none"))
+            .count();
+        if negations > 1 {
+            faults.push("double negation".into());
+        }
+        for bad in [
+            "NaN", "nan", "inf", "never", "{", "}", "()", "  ", " :", " ,", ": ,",
+        ] {
+            if words.contains(&bad)
+                || (!bad.chars().all(char::is_alphanumeric) && text.contains(bad))
+            {
+                faults.push(format!("contains {bad:?}"));
+            }
+        }
+        if text.trim() != text || text.is_empty() || text.ends_with(':') {
+            faults.push("empty slot at an end".into());
+        }
+        for number in text.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
+            let digits = number.trim_start_matches(['0', '.']).replace('.', "");
+            if digits.len() > 4 {
+                faults.push(format!("{number} has more than 4 significant digits"));
+            }
+        }
+        faults
+    }
+
+    #[test]
+    fn every_check_sentence_reads_cleanly() {
+        let kinds = kinds();
+        let mut sentences = 0;
+        for height in [0.02, -0.02] {
+            for pid in &kinds {
+                for vspid in &kinds {
+                    for vscpid in &kinds {
+                        let t = ExperimentRuns {
+                            pid: pid.clone(),
+                            vspid: vspid.clone(),
+                            vscpid: vscpid.clone(),
+                            setpoint_height_m: height,
+                        };
+                        let n = table(base(), base(), base());
+                        for c in all_claims(&t, &t).iter().chain(&all_claims(&t, &n)) {
+                            let texts = c.checks.iter().map(|k| &k.description).chain(&c.notes);
+                            for text in texts {
+                                let faults = sentence_faults(text);
+                                assert!(
+                                    faults.is_empty(),
+                                    "claim {}: {text:?}: {faults:?}",
+                                    c.number
+                                );
+                                sentences += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(sentences > 10_000, "{sentences}");
+        // The checker itself finds the faults it is there for.
+        assert!(!sentence_faults("VSPID never is not below PID 0.3679 s").is_empty());
+        assert!(!sentence_faults("VSPID NaN mm < PID 1 mm").is_empty());
+        assert!(!sentence_faults("VSPID 0.36787944 s < PID 1 s").is_empty());
+        assert!(!sentence_faults("VSPID  < PID 1 s").is_empty());
+        assert!(sentence_faults("VSPID 0.3679 s < PID 1 s").is_empty());
+    }
+
+    #[test]
+    fn a_never_settling_run_reads_as_infinity_with_one_negation() {
+        let never = with(|m| m.settling_time_s = f64::INFINITY);
+        let pid = with(|m| m.settling_time_s = 0.36787944);
+        let c = claim3(&table(pid, never, base()));
+        assert_eq!(
+            c.checks[0].description,
+            "static settling time (2 %): VSPID ∞ s is not below PID 0.3679 s"
+        );
+        assert_eq!(
+            c.checks[1].description,
+            "static settling time (2 %): VSCPID 0.5 s is not below PID 0.3679 s"
+        );
+    }
+
+    #[test]
+    fn a_wrong_way_static_run_is_explained_beside_claim2() {
+        // +20 mm step, VSPID ends at −5 mm: e = y − x1d = −5 − 20 = −25 mm.
+        let wrong = with(|m| m.steady_state_error_m = -0.025);
+        let mut t = table(base(), wrong, base());
+        t.setpoint_height_m = 0.02;
+        let c = claim2(&t);
+        assert_eq!(c.verdict, Verdict::Holds);
+        assert_eq!(
+            c.notes,
+            vec![
+                "VSPID drove the wrong way: it moved -5 mm for a +20 mm step (final error -25 \
+                 mm), so its steady-state error is a wrong-way drift, larger than the step itself"
+                    .to_string()
+            ]
+        );
+        // The same error on a −20 mm step: the piston moved −45 mm, the right way.
+        t.setpoint_height_m = -0.02;
+        assert!(claim2(&t).notes.is_empty());
+        // Short of the set-point (−15 mm of 20 mm): the right way, no note.
+        t.vspid = RunResult::Ok(with(|m| m.steady_state_error_m = -0.015));
+        t.setpoint_height_m = 0.02;
+        assert!(claim2(&t).notes.is_empty());
+        // A downward step overshot past the start the other way: VSCPID noted.
+        t.vscpid = RunResult::Ok(with(|m| m.steady_state_error_m = 0.03));
+        t.setpoint_height_m = -0.02;
+        assert_eq!(claim2(&t).notes.len(), 1);
+        assert!(claim2(&t).notes[0].starts_with("VSCPID drove the wrong way: it moved +10 mm"));
     }
 
     #[test]

@@ -384,7 +384,7 @@ fn experiment_runs(
     let height = grid[experiment][model]
         .build_reference()?
         .step_info()
-        .map_or(0.0, |(_, initial, fin)| (fin - initial).abs());
+        .map_or(0.0, |(_, initial, fin)| fin - initial);
     Ok(ExperimentRuns {
         pid: get(Law::Pid)?,
         vspid: get(Law::Vspid)?,

@@ -11,7 +11,7 @@
 
 use std::fmt;
 
-use vscpid_sim::outcome::fmt_num as num;
+use vscpid_output::suggest::short_num;
 use vscpid_sim::scenario::ControllerSpec;
 use vscpid_sim::{Metrics, RunOutcome};
 
@@ -157,7 +157,8 @@ pub struct ExperimentRuns {
     pub vspid: RunResult,
     /// VSCPID run.
     pub vscpid: RunResult,
-    /// Height of the reference step (m), for claim 2's 1 % threshold (static only).
+    /// Height of the reference step (m), final minus initial reference (signed), for claim 2's
+    /// 1 % threshold and its wrong-way check (static only).
     pub setpoint_height_m: f64,
 }
 
@@ -247,18 +248,25 @@ pub(crate) enum Unit {
     Plain,
 }
 
+/// A value of a check sentence: 4 significant digits and the unit
+/// ([`vscpid_output::suggest::short_num`]), `∞` for a time never reached (with its unit),
+/// "(failed run)" for a run that diverged or faulted, "(undefined)" for a metric without a
+/// value.
 pub(crate) fn show(v: Option<f64>, unit: Unit) -> String {
+    let (scale, suffix) = match unit {
+        Unit::Mm => (1e3, " mm"),
+        Unit::S => (1.0, " s"),
+        Unit::MmPerS => (1e3, " mm/s"),
+        Unit::Deg => (1.0, " deg"),
+        Unit::Plain => (1.0, ""),
+    };
     match v {
-        None => "FAILED".to_string(),
-        Some(x) if x.is_infinite() => "never".to_string(),
-        Some(x) if x.is_nan() => "n/a".to_string(),
-        Some(x) => match unit {
-            Unit::Mm => format!("{} mm", num(x * 1e3)),
-            Unit::S => format!("{} s", num(x)),
-            Unit::MmPerS => format!("{} mm/s", num(x * 1e3)),
-            Unit::Deg => format!("{} deg", num(x)),
-            Unit::Plain => num(x),
-        },
+        None => "(failed run)".to_string(),
+        Some(x) if x.is_nan() => "(undefined)".to_string(),
+        Some(x) if x.is_infinite() => {
+            format!("{}∞{suffix}", if x < 0.0 { "−" } else { "" })
+        }
+        Some(x) => format!("{}{suffix}", short_num(x * scale)),
     }
 }
 
