@@ -170,12 +170,15 @@ fn finish_folder(
     scenario: &str,
 ) -> Result<Summary, StudyError> {
     let summary = Summary::from_runs_file(&dir.join("runs.csv"), manifest, h)?;
+    let name = crate::spec::split_scenario(scenario, "scenario.toml")
+        .ok()
+        .and_then(|s| s.scenario.get("name")?.as_str().map(String::from));
     write_bytes(&dir.join("summary.csv"), summary.to_csv().as_bytes())?;
     write_bytes(&dir.join("pairwise.csv"), summary.pairwise_csv().as_bytes())?;
     write_bytes(
         &dir.join("summary.md"),
         summary
-            .to_markdown("Monte Carlo study", manifest)
+            .to_markdown("Monte Carlo study", manifest, name.as_deref())
             .as_bytes(),
     )?;
     for (mi, m) in manifest.metrics.iter().enumerate() {

@@ -110,6 +110,28 @@ impl MetricKind {
             .unwrap_or("?")
     }
 
+    /// The unit of the metric's values (as recorded in `runs.csv`): SI lengths and times,
+    /// degrees, the controller's units for `u`, "fraction 0–1" for the saturation metrics.
+    pub fn unit(self) -> &'static str {
+        match self {
+            MetricKind::Rmse
+            | MetricKind::MaxAbs
+            | MetricKind::SteadyState
+            | MetricKind::DisturbancePeak => "m",
+            MetricKind::Iae => "m·s",
+            MetricKind::Ise => "m²·s",
+            MetricKind::Itae => "m·s²",
+            MetricKind::RecoveryTime | MetricKind::SettlingTime => "s",
+            MetricKind::PhaseLag => "deg",
+            MetricKind::ReversalRoughness => "m/s",
+            MetricKind::Chattering => "controller units/s",
+            MetricKind::Effort => "controller units·s",
+            MetricKind::SpoolAtStop
+            | MetricKind::SpoolCommandAtStop
+            | MetricKind::ControlAtLimit => "fraction 0–1",
+        }
+    }
+
     /// The optional metric groups (beyond the always-computed core) that [`MetricKind::value`]
     /// reads for this metric.
     pub fn needs(self) -> MetricNeeds {

@@ -455,7 +455,12 @@ impl Summary {
             s.push('\n');
         }
         for m in &self.metrics {
-            let _ = writeln!(s, "**{m}** over {} runs (smaller is better)\n", self.runs);
+            let _ = writeln!(
+                s,
+                "**{m}** [{}] over {} runs (smaller is better)\n",
+                metric_unit(m),
+                self.runs
+            );
             s.push_str("| controller | mean | std | p5 | p50 | p95 | worst (run) | failed |\n");
             s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|\n");
             for st in self.stats.iter().filter(|x| &x.metric == m) {
@@ -497,17 +502,29 @@ impl Summary {
         s
     }
 
-    /// `summary.md`.
-    pub fn to_markdown(&self, title: &str, manifest: &Manifest) -> String {
+    /// `summary.md`; `scenario_name` is the scenario's `name` (the hash alone when `None`).
+    pub fn to_markdown(
+        &self,
+        title: &str,
+        manifest: &Manifest,
+        scenario_name: Option<&str>,
+    ) -> String {
         let mut s = String::new();
         let _ = writeln!(s, "# {}\n", md(title));
+        let scenario = match scenario_name {
+            Some(name) => format!(
+                "Scenario \"{}\" (hash {})",
+                md(name),
+                manifest.scenario_hash
+            ),
+            None => format!("Scenario hash {}", manifest.scenario_hash),
+        };
         let _ = writeln!(
             s,
-            "Scenario `{}`, seed {}, runs {}..{} of {} (shard {}). Every controller ran on the same samples; \
+            "{scenario}, seed {}, runs {}..{} of {} (shard {}). Every controller ran on the same samples; \
              percentiles are type 7 (linear interpolation), the paired test is Wilcoxon's signed-rank test \
              (normal approximation, tie and continuity corrections, two-sided) on runs where both succeeded; \
-             a failed run loses its comparisons.\n",
-            manifest.scenario_hash,
+             a failed run loses its comparisons. Values are in the unit beside each metric's name.\n",
             manifest.seed,
             manifest.first_index,
             manifest.end_index,
@@ -520,6 +537,15 @@ impl Summary {
         }
         s
     }
+}
+
+/// The unit of a study metric by name ([`crate::sim::MetricKind::unit`]); "-" for a name the
+/// study does not know (a hand-edited `study.toml`).
+pub fn metric_unit(metric: &str) -> &'static str {
+    crate::sim::MetricKind::ALL
+        .iter()
+        .find(|(_, n)| *n == metric)
+        .map_or("-", |(k, _)| k.unit())
 }
 
 /// A metric name made safe for a file name.
@@ -642,7 +668,7 @@ mod tests {
         assert!(csv.lines().nth(2).unwrap().ends_with(",0,0,0,1,0"), "{csv}");
         assert!(s.markdown_tables().contains("**Failed runs**"));
         assert!(s
-            .to_markdown("t", &manifest())
+            .to_markdown("t", &manifest(), None)
             .contains("| a vs b | 3 | 0 | 1 | 0.750 |"));
     }
 

@@ -471,6 +471,26 @@ fn a_study_without_a_valid_run_is_an_error_counting_the_reasons() {
     assert!(md.contains("pid: 2 of 200 runs failed (other: 2 ("), "{md}");
 }
 
+/// summary.md names the scenario by its name beside the hash and gives every metric its unit.
+#[test]
+fn summary_md_names_the_scenario_and_the_units() {
+    let t = tempfile::tempdir().unwrap();
+    run(t.path(), 4, 1, 1, Shard::WHOLE).unwrap();
+    let md = fs::read_to_string(t.path().join("summary.md")).unwrap();
+    let study = fs::read_to_string(t.path().join("study.toml")).unwrap();
+    let hash = study
+        .lines()
+        .find_map(|l| l.strip_prefix("scenario_hash = "))
+        .unwrap()
+        .trim_matches('"');
+    assert!(
+        md.contains(&format!("Scenario \"synthetic\" (hash {hash}), seed 1")),
+        "{md}"
+    );
+    assert!(md.contains("**rmse** [m] over 4 runs"), "{md}");
+    assert!(md.contains("**max_abs** [m] over 4 runs"), "{md}");
+}
+
 /// A study writes through vscpid's one writer, which refuses special files under an output
 /// name.
 #[cfg(unix)]
