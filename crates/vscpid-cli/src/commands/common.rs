@@ -311,6 +311,17 @@ fn percent(v: Option<f64>) -> String {
         .map_or("–".into(), |x| format!("{:.1}", 100.0 * x))
 }
 
+/// Max |e| over the samples with the reference moving one way: the metric stays at its start
+/// value 0 when the reference never moved that way (a step, a one-way ramp), shown as "–";
+/// any sample in that direction gives |e| > 0.
+fn phase_mm(v: f64) -> String {
+    if v == 0.0 {
+        "–".into()
+    } else {
+        mm(v)
+    }
+}
+
 fn opt_s(v: Option<f64>, none: &str) -> String {
     v.map_or(none.to_string(), num)
 }
@@ -368,8 +379,8 @@ pub fn metrics_table(runs: &[TableRun<'_>], unit: &str) -> Block {
                 opt_s(m.recovery_time_s, if has_event { "never" } else { "–" }),
                 opt_s(m.phase_lag_deg, "–"),
                 m.reversal_roughness_m_per_s.map_or("–".into(), mm),
-                mm(m.max_abs_error_extension_m),
-                mm(m.max_abs_error_retraction_m),
+                phase_mm(m.max_abs_error_extension_m),
+                phase_mm(m.max_abs_error_retraction_m),
                 format!("{:.4e}", m.chattering_u_per_s),
                 format!("{:.4e}", m.effort_u2_s),
                 percent(m.spool_command_at_stop_fraction),
@@ -483,6 +494,46 @@ pub fn output_unit(scenario: &Scenario) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn undefined_metrics_show_as_a_dash_and_defined_zeros_as_zero() {
+        let summary = RunSummary {
+            scenario: "s".into(),
+            controller: "PID".into(),
+            plant: "paper",
+            metrics: vscpid_sim::Metrics {
+                rmse_m: 1e-3,
+                steady_state_error_m: 0.0,
+                max_abs_error_extension_m: 0.0,
+                max_abs_error_retraction_m: 2e-3,
+                settling_time_s: Some(0.25),
+                ..Default::default()
+            },
+            stats: Default::default(),
+        };
+        let Block::Table { header, rows } =
+            metrics_table(&[("PID", &RunOutcome::Completed, Some(&summary))], "mm")
+        else {
+            panic!("not a table");
+        };
+        let cell = |name: &str| {
+            let i = header.iter().position(|h| h == name).expect(name);
+            rows[0][i].as_str()
+        };
+        // A step never extends: the extension column is undefined, not 0 mm.
+        assert_eq!(cell("max|e| ext [mm]"), "–");
+        assert_eq!(cell("max|e| retr [mm]"), "2.0000");
+        assert_eq!(cell("overshoot [%]"), "–");
+        assert_eq!(cell("dist. peak |e| [mm]"), "–");
+        assert_eq!(cell("recovery [s]"), "–");
+        assert_eq!(cell("phase lag [deg]"), "–");
+        assert_eq!(cell("spool at stop [%]"), "–");
+        // A defined zero stays a number.
+        assert_eq!(cell("sse [mm]"), "0");
+        assert_eq!(cell("u at limit [%]"), "0.0");
+        assert_eq!(cell("RMSE [mm]"), "1.0000");
+        assert_eq!(cell("settling 2 % [s]"), "0.2500");
+    }
 
     #[test]
     fn file_stems_are_safe() {
