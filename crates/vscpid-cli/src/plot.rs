@@ -161,13 +161,63 @@ fn finite_points(x: &[f64], y: &[f64], scale: f64, (lo, hi): (f64, f64)) -> Vec<
         .collect()
 }
 
-/// The label of a trace in a legend, marking a clipped failed run.
+/// The label of a trace in a legend, marking a failed run.
 fn legend_label(label: &str, failed: bool) -> String {
     if failed {
-        format!("{label} (diverged, clipped)")
+        format!("{label} (diverged: drawn up to ×)")
     } else {
         label.to_string()
     }
+}
+
+/// The points of a trace's signal `y` (scaled) to draw and, for a failed run, where the
+/// drawing ends: a failed run is drawn up to its first sample that is non-finite or leaves the
+/// axis (its divergence; the end of the record for a run that stopped inside it), never
+/// clamped along the frame. The end is `(time of the first sample not drawn or the last
+/// sample, last drawn point)`.
+fn drawn(
+    trace: &Trace,
+    y: &[f64],
+    scale: f64,
+    bounds: (f64, f64),
+) -> (Vec<(f64, f64)>, Option<(f64, (f64, f64))>) {
+    if !trace.failed {
+        return (finite_points(&trace.time_s, y, scale, bounds), None);
+    }
+    let n = trace.time_s.len().min(y.len());
+    let end = (0..n)
+        .find(|&i| {
+            let v = y[i] * scale;
+            !(v.is_finite() && v >= bounds.0 && v <= bounds.1)
+        })
+        .unwrap_or(n);
+    let points = finite_points(&trace.time_s[..end], &y[..end], scale, bounds);
+    let at = trace.time_s.get(end.min(n.saturating_sub(1))).copied();
+    let mark = points.last().copied().zip(at).map(|(p, t)| (t, p));
+    (points, mark)
+}
+
+/// Draws the × where a failed run's line ends, with the time it diverged.
+fn mark_divergence<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    mark: Option<(f64, (f64, f64))>,
+    color: RGBColor,
+) -> Result<()> {
+    let Some((t, p)) = mark else { return Ok(()) };
+    chart
+        .draw_series([EmptyElement::at(p)
+            + Cross::new((0, 0), 6, color.stroke_width(2))
+            + Text::new(
+                format!("diverged at t = {} s", vscpid_output::suggest::short_num(t)),
+                (8, -14),
+                ("sans-serif", 13).into_font().color(&color),
+            )])
+        .map_err(err)?;
+    Ok(())
 }
 
 fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -219,17 +269,16 @@ pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
                 .label("reference x1d")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
             let color = COLORS[i % COLORS.len()];
+            let (points, mark) = drawn(trace, &trace.position_m, 1e3, bounds);
             chart
-                .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, &trace.position_m, 1e3, bounds),
-                    color.stroke_width(2),
-                ))
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
                 .map_err(err)?
                 .label(format!(
                     "position y ({})",
                     legend_label(&trace.label, trace.failed)
                 ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            mark_divergence(&mut chart, mark, color)?;
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)
@@ -279,16 +328,19 @@ fn overlay(
             .y_desc(y_desc)
             .draw()
             .map_err(err)?;
+        let mut marks = Vec::new();
         for (i, (trace, s)) in traces.iter().zip(&signals).enumerate() {
             let color = COLORS[i % COLORS.len()];
+            let (points, mark) = drawn(trace, s, scale, bounds);
+            marks.push((mark, color));
             chart
-                .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, s, scale, bounds),
-                    color.stroke_width(2),
-                ))
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
                 .map_err(err)?
                 .label(legend_label(&trace.label, trace.failed))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        for (mark, color) in marks {
+            mark_divergence(&mut chart, mark, color)?;
         }
         chart
             .configure_series_labels()
@@ -313,15 +365,66 @@ pub fn errors(title: &str, traces: &[Trace]) -> Result<String> {
     )
 }
 
-/// Control outputs of each run, overlaid.
+/// Control outputs, one panel per run with a thin, lighter line: a chattering law fills its
+/// own band without hiding the others, and its mean level stays readable.
 pub fn control(title: &str, traces: &[Trace], unit: &str) -> Result<String> {
-    overlay(
-        title,
-        traces,
-        &format!("control output u [{unit}]"),
-        1.0,
-        |t| t.control.clone(),
-    )
+    let mut svg = String::new();
+    {
+        let n = traces.len().max(1);
+        let root = SVGBackend::with_string(&mut svg, (PANEL_W, PANEL_H * n as u32 + 40))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(title, ("sans-serif", 20).into_font())
+            .map_err(err)?;
+        let (t0, t1) = time_range(traces);
+        let panels = root.split_evenly((n, 1));
+        // A failed run's panel follows the runs that did not fail, as in the overlays.
+        let ok: Vec<&f64> = traces
+            .iter()
+            .filter(|t| !t.failed)
+            .flat_map(|t| t.control.iter())
+            .collect();
+        for (i, (trace, area)) in traces.iter().zip(panels.iter()).enumerate() {
+            let (y0, y1) = if trace.failed && !ok.is_empty() {
+                range(ok.iter().copied())
+            } else {
+                range(trace.control.iter())
+            };
+            let (bounds, clipped) = axis((y0, y1));
+            let mut chart = ChartBuilder::on(area)
+                .caption(noted(&trace.label, clipped), ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(t0..t1, bounds.0..bounds.1)
+                .map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .y_desc(format!("control output u [{unit}]"))
+                .draw()
+                .map_err(err)?;
+            let color = COLORS[i % COLORS.len()];
+            let light = color.mix(0.55);
+            let (points, mark) = drawn(trace, &trace.control, 1.0, bounds);
+            chart
+                .draw_series(LineSeries::new(points, light.stroke_width(1)))
+                .map_err(err)?
+                .label(legend_label(&trace.label, trace.failed))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            mark_divergence(&mut chart, mark, color)?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
 }
 
 /// The valve's limits drawn in [`valve`]: the spool stroke, and the pressure floor and supply.
@@ -411,17 +514,16 @@ pub fn valve(title: &str, traces: &[Trace], limits: ValveLimits) -> Result<Strin
                     .legend(move |(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], grey));
                 chart.draw_series(dashed(t0, t1, -x, grey)).map_err(err)?;
             }
+            let (points, mark) = drawn(trace, &trace.spool_m, 1e3, bounds);
             chart
-                .draw_series(LineSeries::new(
-                    finite_points(&trace.time_s, &trace.spool_m, 1e3, bounds),
-                    color.stroke_width(1),
-                ))
+                .draw_series(LineSeries::new(points, color.stroke_width(1)))
                 .map_err(err)?
                 .label(format!(
                     "spool xv ({})",
                     legend_label(&trace.label, trace.failed)
                 ))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            mark_divergence(&mut chart, mark, color)?;
             chart
                 .configure_series_labels()
                 .position(SeriesLabelPosition::LowerRight)
@@ -707,7 +809,7 @@ mod tests {
         let e = errors("Fig. 6", &[ok.clone(), bad.clone()]).unwrap();
         // The axis follows the good run's ±1 mm error; the runaway run's 1e19 mm is clipped.
         assert!(!e.contains("0000000000"), "axis scaled by the failed run");
-        assert!(e.contains("VSPID (diverged, clipped)"));
+        assert!(e.contains("VSPID (diverged: drawn up to ×)"));
         let t = trajectories("Fig. 5", &[ok, bad]).unwrap();
         assert!(!t.contains("0000000000"));
         // Without the flag the same data does set the range (the test can fail): up to the
@@ -719,6 +821,47 @@ mod tests {
         unflagged.position_m = vec![1e19; unflagged.time_s.len()];
         let e = errors("Fig. 6", &[trace("PID"), unflagged]).unwrap();
         assert!(e.contains("000000000") && e.contains("clipped]"));
+    }
+
+    #[test]
+    fn a_failed_run_is_drawn_up_to_its_divergence_and_marked() {
+        // Error ±1 mm until t = 0.5 s, then growing past any axis.
+        let mut bad = trace("VSPID");
+        for (i, y) in bad.position_m.iter_mut().enumerate() {
+            if i >= 500 {
+                *y = 1e3 * (i - 499) as f64;
+            }
+        }
+        bad.failed = true;
+        let (points, mark) = drawn(&bad, &bad.error_m(), 1e3, (-2.0, 2.0));
+        assert!(points.iter().all(|&(t, e)| t < 0.5 && e.abs() <= 2.0));
+        let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-12);
+        assert!(near(points.last().map(|p| p.0), 0.499));
+        assert!(near(mark.map(|m| m.0), 0.5));
+        let svg = errors("Fig. 6", &[trace("PID"), bad.clone()]).unwrap();
+        assert!(svg.contains("diverged at t = 0.5 s"), "{svg}");
+        // A run that did not fail is drawn whole and carries no mark.
+        let (points, mark) = drawn(&trace("PID"), &trace("PID").control, 1.0, (-2.0, 2.0));
+        assert_eq!((points.len(), mark), (2001, None));
+        // A failed run that stays inside the axis ends, and is marked, at its last sample.
+        let mut faulted = trace("VSCPID");
+        faulted.failed = true;
+        let (_, mark) = drawn(&faulted, &faulted.control, 1.0, (-2.0, 2.0));
+        assert!(near(mark.map(|m| m.0), 2.0));
+        for u in &mut bad.control[500..] {
+            *u = 1e12;
+        }
+        assert!(control("u", &[trace("PID"), bad], "mm")
+            .unwrap()
+            .contains("diverged at t = 0.5 s"));
+    }
+
+    #[test]
+    fn control_has_one_panel_per_run() {
+        let svg = control("u", &[trace("PID"), trace("VSPID"), trace("VSCPID")], "mm").unwrap();
+        assert_eq!(svg.matches("control output u [mm]").count(), 3, "{svg}");
+        let one = control("u", &[trace("PID")], "mm").unwrap();
+        assert_eq!(one.matches("control output u [mm]").count(), 1);
     }
 
     #[test]
