@@ -170,6 +170,9 @@ fn legend_label(label: &str, failed: bool) -> String {
     }
 }
 
+/// Where a failed run's line ends: the time it diverged and the last drawn point.
+type Mark = (f64, (f64, f64));
+
 /// The points of a trace's signal `y` (scaled) to draw and, for a failed run, where the
 /// drawing ends: a failed run is drawn up to its first sample that is non-finite or leaves the
 /// axis (its divergence; the end of the record for a run that stopped inside it), never
@@ -180,7 +183,7 @@ fn drawn(
     y: &[f64],
     scale: f64,
     bounds: (f64, f64),
-) -> (Vec<(f64, f64)>, Option<(f64, (f64, f64))>) {
+) -> (Vec<(f64, f64)>, Option<Mark>) {
     if !trace.failed {
         return (finite_points(&trace.time_s, y, scale, bounds), None);
     }
@@ -204,7 +207,7 @@ fn mark_divergence<DB: DrawingBackend>(
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
     >,
-    mark: Option<(f64, (f64, f64))>,
+    mark: Option<Mark>,
     color: RGBColor,
 ) -> Result<()> {
     let Some((t, p)) = mark else { return Ok(()) };

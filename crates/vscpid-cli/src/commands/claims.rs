@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{Context as _, Result};
 use vscpid_paper::claim_map::{claim_map, planned_runs, Axis, ClaimMap, ClaimMapOptions};
 use vscpid_paper::reproduce::MODELS;
 
