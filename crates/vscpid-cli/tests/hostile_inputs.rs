@@ -119,10 +119,10 @@ fn astronomical_values_do_not_hang_the_plots() {
         match out.code {
             Some(0) => {
                 // The huge reference gets a clipped axis with its note; a run that diverged
-                // from a huge start is clipped to its reference and says so in its legend.
+                // from a huge start is drawn up to its divergence and says so in its legend.
                 let svg = fs::read_to_string(out_dir.join("short_trajectories.svg")).unwrap();
                 assert!(
-                    svg.contains("clipped]") || svg.contains("(diverged, clipped)"),
+                    svg.contains("clipped]") || svg.contains("(diverged: drawn up to ×)"),
                     "{k}: no clipping note"
                 );
             }
