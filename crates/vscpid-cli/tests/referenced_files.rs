@@ -180,7 +180,7 @@ fn wrong_types_inside_kind_tables_name_the_key_and_its_line() {
             ),
             "sensing.acceleration",
             "acceleration = \"pressurs\"",
-            "unknown variant `pressurs`, expected `differentiate` or `pressures`",
+            "unknown variant `pressurs`; did you mean `pressures`?",
         ),
         (
             base.replacen("force_n = 2000.0", "force_n = true", 1),
@@ -226,7 +226,7 @@ fn invalid_montecarlo_entries_leave_no_output_folder() {
         (
             "\"PID\"",
             "\"rmse\", \"iaee\"",
-            &["montecarlo.metrics", "\"iaee\"", "rmse, max_abs, iae"][..],
+            &["montecarlo.metrics", "\"iaee\"", "did you mean \"iae\"?"][..],
         ),
     ] {
         let study = quick_study(t.path(), controllers, metrics);
