@@ -171,7 +171,10 @@ pub fn robustness_blocks(
         )),
     ];
     for m in &summary.metrics {
-        b.push(Block::Heading(3, m.to_string()));
+        b.push(Block::Heading(
+            3,
+            format!("{m} [{}]", vscpid_study::summary::metric_unit(m)),
+        ));
         b.push(Block::Table {
             header: [
                 "controller",
