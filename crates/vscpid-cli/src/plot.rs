@@ -27,9 +27,21 @@ pub struct Trace {
     /// The run diverged or faulted: its signals do not set the axis range and are clipped to it,
     /// so one runaway run cannot flatten the others into a line.
     pub failed: bool,
+    /// When a failed run was first seen failing (s), if known: its samples up to then are a
+    /// valid record and set the axes like any other; later ones are not drawn.
+    pub failed_at_s: Option<f64>,
 }
 
 impl Trace {
+    /// Number of leading samples that are a valid record: all of a run that did not fail, and
+    /// those up to the failure time of one that did.
+    pub fn valid_len(&self) -> usize {
+        match (self.failed, self.failed_at_s) {
+            (true, Some(t)) => self.time_s.partition_point(|x| *x <= t),
+            _ => self.time_s.len(),
+        }
+    }
+
     /// Tracking error `e1 = y - x1d` (m).
     pub fn error_m(&self) -> Vec<f64> {
         self.position_m
@@ -170,14 +182,15 @@ fn legend_label(label: &str, failed: bool) -> String {
     }
 }
 
-/// Where a failed run's line ends: the time it diverged and the last drawn point.
-type Mark = (f64, (f64, f64));
+/// Where a failed run's line ends: the text beside the × (when it diverged, and when it left
+/// the axis if that came first) and the last drawn point.
+type Mark = (String, (f64, f64));
 
 /// The points of a trace's signal `y` (scaled) to draw and, for a failed run, where the
-/// drawing ends: a failed run is drawn up to its first sample that is non-finite or leaves the
-/// axis (its divergence; the end of the record for a run that stopped inside it), never
-/// clamped along the frame. The end is `(time of the first sample not drawn or the last
-/// sample, last drawn point)`.
+/// drawing ends: a failed run is drawn up to its failure time ([`Trace::valid_len`]), and
+/// never past a sample that is non-finite or leaves the axis; it is never clamped along the
+/// frame. The end is `(failure time, or the time of the first sample not drawn, last drawn
+/// point)`.
 fn drawn(
     trace: &Trace,
     y: &[f64],
@@ -187,7 +200,7 @@ fn drawn(
     if !trace.failed {
         return (finite_points(&trace.time_s, y, scale, bounds), None);
     }
-    let n = trace.time_s.len().min(y.len());
+    let n = trace.valid_len().min(y.len());
     let end = (0..n)
         .find(|&i| {
             let v = y[i] * scale;
@@ -195,8 +208,24 @@ fn drawn(
         })
         .unwrap_or(n);
     let points = finite_points(&trace.time_s[..end], &y[..end], scale, bounds);
-    let at = trace.time_s.get(end.min(n.saturating_sub(1))).copied();
-    let mark = points.last().copied().zip(at).map(|(p, t)| (t, p));
+    let short = vscpid_output::suggest::short_num;
+    let label = match (trace.failed_at_s, trace.time_s.get(end)) {
+        // The line left the axis (set by the runs that did not fail) before the failure.
+        (Some(t), Some(&off)) if end < n => {
+            format!(
+                "off the axis at t = {} s, diverged at t = {} s",
+                short(off),
+                short(t)
+            )
+        }
+        (Some(t), _) => format!("diverged at t = {} s", short(t)),
+        (None, Some(&off)) if end < n => format!("diverged at t = {} s", short(off)),
+        (None, _) => match trace.time_s.get(n.saturating_sub(1)) {
+            Some(&t) => format!("failed, record ends at t = {} s", short(t)),
+            None => "failed".into(),
+        },
+    };
+    let mark = points.last().copied().map(|p| (label, p));
     (points, mark)
 }
 
@@ -210,12 +239,14 @@ fn mark_divergence<DB: DrawingBackend>(
     mark: Option<Mark>,
     color: RGBColor,
 ) -> Result<()> {
-    let Some((t, p)) = mark else { return Ok(()) };
+    let Some((label, p)) = mark else {
+        return Ok(());
+    };
     chart
         .draw_series([EmptyElement::at(p)
             + Cross::new((0, 0), 6, color.stroke_width(2))
             + Text::new(
-                format!("diverged at t = {} s", vscpid_output::suggest::short_num(t)),
+                label,
                 (8, -14),
                 ("sans-serif", 13).into_font().color(&color),
             )])
@@ -241,13 +272,19 @@ pub fn trajectories(title: &str, traces: &[Trace]) -> Result<String> {
         let (t0, t1) = time_range(traces);
         let panels = root.split_evenly((n, 1));
         for (i, (trace, area)) in traces.iter().zip(panels.iter()).enumerate() {
-            // A failed run's panel is scaled to the reference (±100 %) and its position clipped.
-            let (y0, y1) = if trace.failed {
+            // A failed run's panel is scaled to its record up to the failure (without a
+            // failure time: to the reference, ±100 %).
+            let (y0, y1) = if trace.failed && trace.failed_at_s.is_none() {
                 let (a, b) = range(trace.reference_m.iter());
                 let half = 0.5 * (b - a).max(1e-3);
                 (a - 2.0 * half, b + 2.0 * half)
             } else {
-                range(trace.reference_m.iter().chain(trace.position_m.iter()))
+                let k = trace.valid_len();
+                range(
+                    trace.reference_m[..k.min(trace.reference_m.len())]
+                        .iter()
+                        .chain(&trace.position_m[..k.min(trace.position_m.len())]),
+                )
             };
             let (bounds, clipped) = axis((y0 * 1e3, y1 * 1e3));
             let mut chart = ChartBuilder::on(area)
@@ -315,7 +352,7 @@ fn overlay(
                 .iter()
                 .zip(&signals)
                 .filter(|(t, _)| !any_ok || !t.failed)
-                .flat_map(|(_, s)| s.iter()),
+                .flat_map(|(t, s)| s[..t.valid_len().min(s.len())].iter()),
         );
         let (bounds, clipped) = axis((y0 * scale, y1 * scale));
         let mut chart = ChartBuilder::on(&root)
@@ -382,17 +419,18 @@ pub fn control(title: &str, traces: &[Trace], unit: &str) -> Result<String> {
             .map_err(err)?;
         let (t0, t1) = time_range(traces);
         let panels = root.split_evenly((n, 1));
-        // A failed run's panel follows the runs that did not fail, as in the overlays.
+        // A failed run's panel follows its record up to the failure (without a failure
+        // time: the runs that did not fail, as in the overlays).
         let ok: Vec<&f64> = traces
             .iter()
             .filter(|t| !t.failed)
             .flat_map(|t| t.control.iter())
             .collect();
         for (i, (trace, area)) in traces.iter().zip(panels.iter()).enumerate() {
-            let (y0, y1) = if trace.failed && !ok.is_empty() {
+            let (y0, y1) = if trace.failed && trace.failed_at_s.is_none() && !ok.is_empty() {
                 range(ok.iter().copied())
             } else {
-                range(trace.control.iter())
+                range(trace.control[..trace.valid_len().min(trace.control.len())].iter())
             };
             let (bounds, clipped) = axis((y0, y1));
             let mut chart = ChartBuilder::on(area)
@@ -840,17 +878,41 @@ mod tests {
         assert!(points.iter().all(|&(t, e)| t < 0.5 && e.abs() <= 2.0));
         let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-12);
         assert!(near(points.last().map(|p| p.0), 0.499));
-        assert!(near(mark.map(|m| m.0), 0.5));
+        assert_eq!(mark.map(|m| m.0).as_deref(), Some("diverged at t = 0.5 s"));
         let svg = errors("Fig. 6", &[trace("PID"), bad.clone()]).unwrap();
         assert!(svg.contains("diverged at t = 0.5 s"), "{svg}");
+        // With its failure time known, the record up to it is drawn and the mark names it.
+        let mut timed = bad.clone();
+        timed.failed_at_s = Some(0.3);
+        let (points, mark) = drawn(&timed, &timed.error_m(), 1e3, (-2.0, 2.0));
+        assert!(points.iter().all(|&(t, _)| t <= 0.3));
+        assert!(near(points.last().map(|p| p.0), 0.3));
+        assert_eq!(mark.map(|m| m.0).as_deref(), Some("diverged at t = 0.3 s"));
+        // Failing later than it leaves the axis: both times are named.
+        let mut late = bad.clone();
+        late.failed_at_s = Some(0.8);
+        let (points, mark) = drawn(&late, &late.error_m(), 1e3, (-2.0, 2.0));
+        assert!(near(points.last().map(|p| p.0), 0.499));
+        assert_eq!(
+            mark.map(|m| m.0).as_deref(),
+            Some("off the axis at t = 0.5 s, diverged at t = 0.8 s")
+        );
+        // The runaway after the failure time neither sets the overlay's axis nor is drawn.
+        let svg = errors("Fig. 6", &[trace("PID"), timed]).unwrap();
+        assert!(svg.contains("diverged at t = 0.3 s"), "{svg}");
+        assert!(!svg.contains("0000000"), "axis scaled by the runaway part");
         // A run that did not fail is drawn whole and carries no mark.
         let (points, mark) = drawn(&trace("PID"), &trace("PID").control, 1.0, (-2.0, 2.0));
         assert_eq!((points.len(), mark), (2001, None));
         // A failed run that stays inside the axis ends, and is marked, at its last sample.
         let mut faulted = trace("VSCPID");
         faulted.failed = true;
-        let (_, mark) = drawn(&faulted, &faulted.control, 1.0, (-2.0, 2.0));
-        assert!(near(mark.map(|m| m.0), 2.0));
+        let (points, mark) = drawn(&faulted, &faulted.control, 1.0, (-2.0, 2.0));
+        assert_eq!(points.len(), 2001);
+        assert_eq!(
+            mark.map(|m| m.0).as_deref(),
+            Some("failed, record ends at t = 2 s")
+        );
         for u in &mut bad.control[500..] {
             *u = 1e12;
         }

@@ -129,6 +129,9 @@ impl TraceObserver {
     pub fn into_trace(self, outcome: &RunOutcome) -> Trace {
         let mut t = self.trace;
         t.failed = outcome.is_failed();
+        if let RunOutcome::Failed { at_time_s, .. } = outcome {
+            t.failed_at_s = *at_time_s;
+        }
         t
     }
 }
