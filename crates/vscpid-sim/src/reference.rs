@@ -195,21 +195,19 @@ impl Reference {
                     self.sample(duration_s).position_m,
                 );
                 if *frequency_hz > 0.0 {
-                    // Crests where 2πft + φ = π/2 + kπ, for the k inside the window.
+                    // Crests where 2πft + φ = π/2 + kπ: with less than one period in the
+                    // window at most three fall inside it, from the first k with t >= 0
+                    // (the phase reduced to [0, 2π) first, so that k stays small).
                     let w = 2.0 * PI * frequency_hz;
-                    let k0 = ((phase_rad - 0.5 * PI) / PI).ceil();
-                    let mut k = k0;
-                    loop {
-                        let t = (0.5 * PI + k * PI - phase_rad) / w;
-                        if t > duration_s {
-                            break;
-                        }
-                        if t >= 0.0 {
+                    let phase = phase_rad.rem_euclid(2.0 * PI);
+                    let k0 = ((phase - 0.5 * PI) / PI).ceil();
+                    for j in 0..4 {
+                        let t = (0.5 * PI + (k0 + f64::from(j)) * PI - phase) / w;
+                        if t >= 0.0 && t <= duration_s {
                             let y = self.sample(t).position_m;
                             lo = lo.min(y);
                             hi = hi.max(y);
                         }
-                        k += 1.0;
                     }
                 }
                 (lo, hi)

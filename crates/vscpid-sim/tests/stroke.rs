@@ -97,6 +97,13 @@ fn the_range_equals_a_brute_force_scan() {
             frequency_hz: 0.05,
             phase_rad: 1.0,
         },
+        // A phase far beyond 2π (reduced before the crests are placed).
+        Reference::Sinusoid {
+            offset_m: 0.0,
+            amplitude_m: 0.02,
+            frequency_hz: 0.2,
+            phase_rad: 1e6 + 0.3,
+        },
         Reference::SmoothStep {
             start_s: 0.5,
             duration_s: 2.0,
@@ -142,5 +149,24 @@ fn the_range_equals_a_brute_force_scan() {
                 "{r:?} {duration_s}: exact [{lo}, {hi}], scan [{slo}, {shi}]"
             );
         }
+    }
+}
+
+/// Extreme phases and frequencies give a range at once (a phase of 1e300 once made the crest
+/// search count in steps that no longer changed its counter).
+#[test]
+fn extreme_sinusoids_give_a_range_at_once() {
+    for (phase_rad, frequency_hz) in [(1e300, 0.1), (-1e300, 0.3), (0.0, 1e-300), (f64::MAX, 0.4)] {
+        let r = Reference::Sinusoid {
+            offset_m: 0.0,
+            amplitude_m: 0.05,
+            frequency_hz,
+            phase_rad,
+        };
+        let (lo, hi) = r.position_range(2.0);
+        assert!(
+            lo <= hi && lo >= -0.05 && hi <= 0.05,
+            "{phase_rad} {frequency_hz}: [{lo}, {hi}]"
+        );
     }
 }
