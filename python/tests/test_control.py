@@ -88,7 +88,7 @@ def test_smc_uses_the_nominal_model():
         (Pid, {"kd": -3}, "controllers[0].kd = -3"),
         (Vspid, {"switching": "tanh", "switching_width": 0}, "controllers[0].switching_width = 0"),
         (Vscpid, {"min_u": 1, "max_u": -1}, "controller.max_u = -1"),
-        (Vscpid, {"kpp": 1}, "unknown field `kpp`, expected one of `name`, `kp`, `kd`"),
+        (Vscpid, {"kpp": 1}, "unknown field `kpp`; did you mean `kp`?"),
         (Vscpid, {"switching": "signum"}, "unknown variant `signum`"),
         (Smc, {"paper": {"mass_kg": 0}}, "plant.paper.mass_kg = 0 is out of range (allowed: > 0)"),
         (Pid, {"kind": "vscpid"}, "`kind` is given by the class"),

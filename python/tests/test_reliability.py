@@ -167,10 +167,12 @@ def test_ctrl_c_stops_a_long_tune_within_a_second():
     took, out = interrupted(
         """
         import vscpid
-        s = vscpid.Scenario.builtin("paper-dynamic")
+        d = vscpid.Scenario.builtin("paper-dynamic").to_dict()
+        d["duration_s"] = 40.0  # each evaluation about 40 runs of the built-in's 2 s
+        s = vscpid.Scenario.from_dict(d)
         print("started", flush=True)
         try:
-            vscpid.tune(s, ["kp", "kd"], controller="PID", plants=64, evaluations=2000)
+            vscpid.tune(s, ["kp", "kd"], controller="PID", evaluations=2000, ignore=["margins"])
         """
         + AFTER_INTERRUPT
     )
