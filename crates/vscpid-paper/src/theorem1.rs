@@ -281,7 +281,7 @@ mod tests {
         assert!(!text.contains("reachable output:"), "{text}");
         let run = run_scenario(&s, 2, &mut []).unwrap();
         let text = t.saturation_caveat(Some(&run.metrics));
-        // docs/robustness.md: VSCPID's command at the stroke 88.5 %, the spool at its stop 17.3 %.
+        // docs/robustness.md: VSCPID's command at the stroke 88.5 %, the spool on a stop for 17.3 % of the run.
         assert!(
             text.contains(
                 "The run of VSCPID saturates: its spool command is at or beyond the stroke for \
